@@ -1,0 +1,30 @@
+# The two commands of the quick start: `make demo` and `make test`.
+# Each builds its own virtual environment in .venv with only Python.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test test-boundscheck clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/scanshade render scenes/teapot.toml -o teapot.png --stats
+	@echo "wrote teapot.png"
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+# The rasterizer and clipping tests again with bounds checks, in an empty kernel cache.
+test-boundscheck: $(STAMP)
+	cache=$$(mktemp -d) && NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=$$cache \
+	  $(BIN)/python -m pytest -q tests/raster tests/geometry/test_clip.py; \
+	  status=$$?; rm -rf $$cache; exit $$status
+
+clean:
+	rm -rf $(VENV) teapot.png

@@ -1,0 +1,29 @@
+"""scanshade: OpenGL 1.x fixed-function pictures from a TOML scene, on the CPU.
+
+    >>> import scanshade
+    >>> scene = scanshade.load_scene("scenes/teapot.toml")
+    >>> image = scanshade.render(scene)      # (height, width, 3) float32, row 0 at the top
+"""
+
+from scanshade import _numba_setup  # noqa: F401  (a writable kernel cache before any kernel)
+
+__version__ = "0.1.0"
+
+__all__ = ["__version__", "load_scene", "render", "Scene", "SceneError"]
+
+
+def __getattr__(name):
+    # Lazy, so that `scanshade --version` and `--help` do not import Numba.
+    if name == "load_scene":
+        from scanshade.scene.load import load_scene
+        return load_scene
+    if name == "render":
+        from scanshade.pipeline import render
+        return render
+    if name == "Scene":
+        from scanshade.scene.model import Scene
+        return Scene
+    if name == "SceneError":
+        from scanshade.errors import SceneError
+        return SceneError
+    raise AttributeError(f"module 'scanshade' has no attribute {name!r}")

@@ -1,0 +1,3 @@
+from scanshade.cli import main
+
+main(prog_name="scanshade")

@@ -1,0 +1,113 @@
+"""The `scanshade` command: a thin layer over the Python API.
+
+Bad input is one line on stderr naming the file, table and key, and exit
+status 2; never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from importlib import resources
+from pathlib import Path
+
+import click
+
+from scanshade import __version__
+from scanshade.errors import SceneError
+
+SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
+
+
+def builtin_scene_path() -> Path:
+    """The teapot program's scene, shipped inside the package."""
+    return Path(str(resources.files("scanshade") / "data" / "teapot.toml"))
+
+
+def _parse_size(ctx, param, value):
+    if value is None:
+        return None
+    try:
+        w, h = (int(v) for v in value.lower().split("x"))
+    except ValueError:
+        raise click.BadParameter(f"expected WIDTHxHEIGHT such as 640x480, got {value!r}")
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise click.BadParameter(f"width and height must be 1..16384, got {value!r}")
+    return w, h
+
+
+def _fail(message: str) -> None:
+    click.echo(f"scanshade: error: {message}", err=True)
+    sys.exit(2)
+
+
+def _print_stats(stats, load_s: float, write_s: float) -> None:
+    rows = [("load", load_s)] + [(k, stats.seconds.get(k, 0.0)) for k in ("geometry", "raster", "shade")]
+    rows.append(("write", write_s))
+    total = sum(s for _, s in rows)
+    for name, seconds in rows:
+        click.echo(f"  {name:<9}{seconds * 1e3:9.1f} ms")
+    click.echo(f"  {'total':<9}{total * 1e3:9.1f} ms")
+    click.echo(f"  triangles {stats.triangles} submitted, {stats.clipped_triangles} rasterized; "
+               f"fragments {stats.fragments}")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="scanshade")
+def main():
+    """scanshade: OpenGL 1.x fixed-function pictures from a TOML scene, on the CPU.
+
+    \b
+    Example:
+      scanshade render scenes/teapot.toml -o teapot.png --stats
+    """
+
+
+@main.command()
+@click.argument("scene", required=False, type=click.Path(dir_okay=False, path_type=Path))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Output file: .png (8-bit RGB) or .npy (float32 array).")
+@click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading.")
+@click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular.")
+@click.option("--size", callback=_parse_size, metavar="WxH", help="Override width and height, e.g. 1920x1080.")
+@click.option("--stats", is_flag=True, help="Print where the time went and what was drawn.")
+def render(scene, output, shading, specular, size, stats):
+    """Render SCENE (a TOML file) to OUTPUT.
+
+    Without SCENE, renders the built-in teapot program scene.
+
+    \b
+    Examples:
+      scanshade render -o teapot.png
+      scanshade render scenes/desk_lamp.toml -o lamp.png --shading phong --size 1280x960
+    """
+    from scanshade.output import FORMATS, encode, write_atomic
+
+    suffix = output.suffix.lower()
+    if suffix not in FORMATS:
+        _fail(f"{output}: unknown output format {suffix or '(none)'!r}: expected one of {', '.join(FORMATS)}")
+    if not output.parent.exists():
+        _fail(f"{output}: the folder {str(output.parent)!r} does not exist")
+    try:
+        t0 = time.perf_counter()
+        from scanshade.pipeline import RenderStats, render as render_scene
+        from scanshade.scene.load import load_scene
+
+        loaded = load_scene(scene if scene is not None else builtin_scene_path())
+        t1 = time.perf_counter()
+        frame_stats = RenderStats()
+        image = render_scene(loaded, shading=shading, specular=specular, size=size, stats=frame_stats)
+        t2 = time.perf_counter()
+        write_atomic(output, encode(image, suffix))
+        t3 = time.perf_counter()
+    except SceneError as error:
+        _fail(str(error))
+    except OSError as error:
+        _fail(f"{output}: cannot write: {error.strerror or error}")
+    if stats:
+        click.echo(f"{output}: {image.shape[1]}x{image.shape[0]}, {loaded.render.shading if shading is None else shading}")
+        _print_stats(frame_stats, t1 - t0, t3 - t2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,224 @@
+"""Homogeneous clipping before the perspective divide.
+
+A triangle is cut against six planes of clip space, each written as
+``dot(plane, (x, y, z, w)) >= 0``: near (z >= -w), far (z <= w) and a guard
+band at |x|, |y| <= G w whose G keeps every window coordinate within
+``GUARD_PX`` pixels of the viewport's center. The near plane is what keeps
+w > 0 for everything that survives, so the divide cannot fail; the guard
+band is what keeps the rasterizer's fixed-point products inside int64
+(see raster/scanline.py). Nothing is clipped against the viewport itself:
+the rasterizer's span clamping does that for free.
+
+Why the cut cannot crack a shared edge: an edge's intersection with a plane
+is always computed from its inside end toward its outside end,
+``p = a + t (b - a)`` with ``t = d_a / (d_a - d_b)``, so two triangles that
+share the edge compute the bit-identical point. ``d_a >= 0 > d_b`` makes the
+denominator strictly positive and t in [0, 1): no division by zero.
+
+The kernel runs twice over the triangles, in parallel: a first pass counts
+what each triangle becomes (0, 1 or up to 7 triangles, and its new
+vertices), a prefix sum places the pieces, and a second pass writes them.
+Triangles keep their submission order, which is the order depth ties are
+decided in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+GUARD_PX = 2.0 ** 19          # window coordinates stay within this many pixels of the center
+_MAX_POLY = 12                # a triangle cut by 6 planes has at most 9 vertices
+
+
+def clip_planes(width: int, height: int) -> np.ndarray:
+    """The six planes (rows of a, b, c, d) for a viewport."""
+    gx, gy = 2.0 * GUARD_PX / width, 2.0 * GUARD_PX / height
+    return np.array([
+        [0.0, 0.0, 1.0, 1.0],      # near:  z + w >= 0
+        [0.0, 0.0, -1.0, 1.0],     # far:   w - z >= 0
+        [1.0, 0.0, 0.0, gx],       # guard band, left
+        [-1.0, 0.0, 0.0, gx],      # right
+        [0.0, 1.0, 0.0, gy],       # bottom
+        [0.0, -1.0, 0.0, gy],      # top
+    ])
+
+
+@njit(cache=True, inline="always")
+def _dist(planes, p, pos, i):
+    return (planes[p, 0] * pos[i, 0] + planes[p, 1] * pos[i, 1]
+            + planes[p, 2] * pos[i, 2] + planes[p, 3] * pos[i, 3])
+
+
+@njit(cache=True)
+def _outcodes(planes, pos, v):
+    """Bit p set when vertex v is outside plane p; all bits when not finite."""
+    code = 0
+    for p in range(6):
+        d = _dist(planes, p, pos, v)
+        if not (d >= 0.0):      # NaN counts as outside
+            code |= 1 << p
+    return code
+
+
+@njit(cache=True)
+def _cut(planes, p, src, spos, sattr, n, dst, dpos, dattr):
+    """One Sutherland-Hodgman step: polygon (src, spos, sattr)[:n] against plane p."""
+    m = 0
+    k_attr = sattr.shape[1]
+    for i in range(n):
+        j = (i + 1) % n
+        di = _dist(planes, p, spos, i)
+        dj = _dist(planes, p, spos, j)
+        if di >= 0.0:
+            dst[m] = src[i]
+            dpos[m, :] = spos[i, :]
+            dattr[m, :k_attr] = sattr[i, :k_attr]
+            m += 1
+        if (di >= 0.0) != (dj >= 0.0):
+            a, b, da, db = (i, j, di, dj) if di >= 0.0 else (j, i, dj, di)
+            t = da / (da - db)
+            dst[m] = -1
+            for c in range(4):
+                dpos[m, c] = spos[a, c] + t * (spos[b, c] - spos[a, c])
+            for c in range(k_attr):
+                dattr[m, c] = sattr[a, c] + t * (sattr[b, c] - sattr[a, c])
+            m += 1
+    return m
+
+
+@njit(cache=True)
+def _clip_one(planes, pos, attr, tri, src, ppos, pattr, src2, ppos2, pattr2):
+    """Clip triangle `tri`; the polygon ends in (src, ppos, pattr). Returns its size."""
+    for c in range(3):
+        v = tri[c]
+        src[c] = v
+        ppos[c, :] = pos[v, :]
+        pattr[c, :] = attr[v, :]
+    n = 3
+    for p in range(6):
+        n = _cut(planes, p, src, ppos, pattr, n, src2, ppos2, pattr2)
+        src, src2 = src2, src
+        ppos, ppos2 = ppos2, ppos
+        pattr, pattr2 = pattr2, pattr
+        if n < 3:
+            return 0, src, ppos, pattr
+    return n, src, ppos, pattr
+
+
+@njit(cache=True)
+def _classify(planes, pos, tris, t):
+    """0: drop, 1: keep whole, 2: needs cutting."""
+    c0 = _outcodes(planes, pos, tris[t, 0])
+    c1 = _outcodes(planes, pos, tris[t, 1])
+    c2 = _outcodes(planes, pos, tris[t, 2])
+    if (c0 | c1 | c2) == 0:
+        return 1
+    if (c0 & c1 & c2) != 0:
+        return 0
+    for v in range(3):  # a non-finite vertex poisons the whole triangle
+        for c in range(4):
+            if not np.isfinite(pos[tris[t, v], c]):
+                return 0
+    return 2
+
+
+@njit(cache=True, parallel=True)
+def _count(planes, pos, attr, tris, kind, n_tris, n_new):
+    k_attr = attr.shape[1]
+    for t in prange(tris.shape[0]):
+        kind[t] = _classify(planes, pos, tris, t)
+        if kind[t] == 1:
+            n_tris[t] = 1
+        elif kind[t] == 2:
+            bufs = _scratch(k_attr)
+            n, src, _, _ = _clip_one(planes, pos, attr, tris[t], *bufs)
+            n_tris[t] = max(n - 2, 0)
+            new = 0
+            for i in range(n):
+                if src[i] < 0:
+                    new += 1
+            n_new[t] = new
+
+
+@njit(cache=True)
+def _scratch(k_attr):
+    return (np.empty(_MAX_POLY, np.int64), np.empty((_MAX_POLY, 4)), np.empty((_MAX_POLY, k_attr)),
+            np.empty(_MAX_POLY, np.int64), np.empty((_MAX_POLY, 4)), np.empty((_MAX_POLY, k_attr)))
+
+
+@njit(cache=True, parallel=True)
+def _write(planes, pos, attr, tris, kind, tri_start, new_start, n_vertices,
+           out_tris, out_src, new_pos, new_attr):
+    k_attr = attr.shape[1]
+    for t in prange(tris.shape[0]):
+        o = tri_start[t]
+        if kind[t] == 1:
+            out_tris[o, :] = tris[t, :]
+            out_src[o] = t
+        elif kind[t] == 2:
+            bufs = _scratch(k_attr)
+            n, src, ppos, pattr = _clip_one(planes, pos, attr, tris[t], *bufs)
+            index = np.empty(_MAX_POLY, np.int64)
+            nv = new_start[t]
+            for i in range(n):
+                if src[i] >= 0:
+                    index[i] = src[i]
+                else:
+                    new_pos[nv, :] = ppos[i, :]
+                    new_attr[nv, :] = pattr[i, :]
+                    index[i] = n_vertices + nv
+                    nv += 1
+            for i in range(n - 2):          # a fan from the first vertex
+                out_tris[o + i, 0] = index[0]
+                out_tris[o + i, 1] = index[i + 1]
+                out_tris[o + i, 2] = index[i + 2]
+                out_src[o + i] = t
+
+
+def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: int, height: int):
+    """Clip triangles in homogeneous space.
+
+    pos (V, 4) clip coordinates, attr (V, K) per-vertex attributes (linear
+    in clip space, so a cut interpolates them exactly), tris (T, 3).
+    Returns (pos', attr', tris', src): the input vertices followed by the
+    new ones, the surviving triangles in submission order, and for each the
+    index of the input triangle it came from.
+    """
+    planes = clip_planes(width, height)
+    pos = np.ascontiguousarray(pos, dtype=np.float64)
+    attr = np.ascontiguousarray(attr, dtype=np.float64).reshape(pos.shape[0], -1)
+    tris = np.ascontiguousarray(tris, dtype=np.int64).reshape(-1, 3)
+    n = tris.shape[0]
+    kind = np.zeros(n, np.int64)
+    n_tris = np.zeros(n, np.int64)
+    n_new = np.zeros(n, np.int64)
+    _count(planes, pos, attr, tris, kind, n_tris, n_new)
+    tri_start = np.concatenate(([0], np.cumsum(n_tris)))
+    new_start = np.concatenate(([0], np.cumsum(n_new)))
+    out_tris = np.empty((tri_start[-1], 3), np.int64)
+    out_src = np.empty(tri_start[-1], np.int64)
+    new_pos = np.empty((new_start[-1], 4))
+    new_attr = np.empty((new_start[-1], attr.shape[1]))
+    _write(planes, pos, attr, tris, kind, tri_start, new_start, pos.shape[0],
+           out_tris, out_src, new_pos, new_attr)
+    return np.vstack((pos, new_pos)), np.vstack((attr, new_attr)), out_tris, out_src
+
+
+def clip_segments(p0: np.ndarray, p1: np.ndarray, width: int, height: int):
+    """Clip segments (N, 4) -> (N', 4) x 2 against the same six planes (Liang-Barsky).
+
+    Vectorized NumPy: each plane narrows the parameter interval [t0, t1] of
+    every segment at once; a segment whose interval empties is dropped.
+    """
+    planes = clip_planes(width, height)
+    d0 = p0 @ planes.T          # (N, 6) signed distances of the two ends
+    d1 = p1 @ planes.T
+    finite = np.isfinite(d0).all(axis=1) & np.isfinite(d1).all(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_cross = d0 / (d0 - d1)
+    t0 = np.max(np.where((d0 < 0) & (d1 >= 0), t_cross, 0.0), axis=1)
+    t1 = np.min(np.where((d1 < 0) & (d0 >= 0), t_cross, 1.0), axis=1)
+    keep = finite & ~((d0 < 0) & (d1 < 0)).any(axis=1) & (t0 <= t1)
+    a, b, t0, t1 = p0[keep], p1[keep], t0[keep, None], t1[keep, None]
+    return a + t0 * (b - a), a + t1 * (b - a)

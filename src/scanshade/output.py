@@ -1,0 +1,58 @@
+"""Writing frames: PNG (8-bit RGB, linear values, no sRGB chunk) or .npy (float32).
+
+Every write goes to a temporary file in the destination's folder and is
+renamed over the destination only when complete, so a failed render or an
+interrupted write never destroys an existing file.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+FORMATS = (".png", ".npy")
+
+
+def to_uint8(image: np.ndarray) -> np.ndarray:
+    """floor(255 c + 0.5) per channel, c clamped to 0..1."""
+    return np.floor(np.clip(image, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+
+def _encode_png(image: np.ndarray) -> bytes:
+    import imageio.v3 as iio
+
+    # Pillow writes no sRGB/gAMA chunk unless asked: the values stay linear.
+    return iio.imwrite("<bytes>", to_uint8(image), extension=".png")
+
+
+def encode(image: np.ndarray, suffix: str) -> bytes:
+    if suffix == ".npy":
+        import io
+
+        buffer = io.BytesIO()
+        np.save(buffer, np.asarray(image, dtype=np.float32))
+        return buffer.getvalue()
+    if suffix == ".png":
+        return _encode_png(image)
+    raise ValueError(f"unknown output format {suffix!r}: expected one of {', '.join(FORMATS)}")
+
+
+def write_atomic(path: str | os.PathLike, data: bytes) -> None:
+    """Write bytes to path through a temporary file and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save(image: np.ndarray, path: str | os.PathLike) -> None:
+    """Save a frame by the path's suffix (.png or .npy), atomically."""
+    write_atomic(path, encode(image, Path(path).suffix.lower()))

@@ -1,0 +1,291 @@
+"""One frame: scene -> geometry -> clip -> raster -> shade -> framebuffer.
+
+Orchestration only: every per-vertex, per-triangle and per-pixel step is
+vectorized NumPy or a Numba kernel; the Python loops here run over objects
+and passes. The frame comes back as one float32 (height, width, 3) array
+in image order (row 0 at the top), linear values in 0..1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from scanshade.geometry import transform
+from scanshade.geometry.clip import clip_segments, clip_triangles
+from scanshade.raster.edges import snap
+from scanshade.raster.scanline import rasterize
+from scanshade.shading import lighting
+from scanshade.shading.lighting import light_vertices, shade_pixels
+
+LIT_MODES = ("flat", "gouraud", "phong")
+LINE_MODES = ("wireframe", "hidden-line")
+
+
+@dataclass
+class RenderStats:
+    """Where a frame's time went (seconds) and how much it drew."""
+
+    seconds: dict[str, float] = field(default_factory=dict)
+    triangles: int = 0          # submitted, after culling
+    clipped_triangles: int = 0  # handed to the rasterizer
+    fragments: int = 0          # passed the depth test (or line fragments written)
+
+    def add(self, stage: str, since: float) -> float:
+        now = time.perf_counter()
+        self.seconds[stage] = self.seconds.get(stage, 0.0) + now - since
+        return now
+
+
+@dataclass
+class _Part:
+    """One object's geometry in eye and clip space, after culling."""
+
+    clip: np.ndarray          # (V, 4)
+    eye: np.ndarray           # (V, 3) eye-space positions
+    normals: np.ndarray       # (V, 3) unit eye-space normals
+    faces: np.ndarray         # (F, 3)
+    face_normals: np.ndarray  # (F, 3) unit, out of the front face
+    back: np.ndarray          # (F,) True where a back face is lit as one (two-sided)
+    colors: np.ndarray        # (V, 3) vertex colors, or (0, 3)
+    material: np.ndarray      # packed front material
+    back_material: np.ndarray
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(length > 0, v / length, 0.0)
+
+
+def _object_mesh(obj, index, scene):
+    from scanshade.geometry.meshes import load_mesh_file, prepare_mesh
+    from scanshade.geometry.primitives import make_primitive
+
+    if obj.mesh.primitive is not None:
+        mesh = make_primitive(obj.mesh.primitive, **dict(obj.mesh.params))
+    else:
+        mesh = load_mesh_file(obj.mesh.path, source=scene.source, table=f"object.{index}")
+    return prepare_mesh(mesh, smooth=obj.smooth, crease_angle=obj.crease_angle)
+
+
+def _front_faces(clip: np.ndarray, faces: np.ndarray, clockwise: bool) -> np.ndarray:
+    """Counter-clockwise in window coordinates: det of the clip-space [x y w] rows > 0."""
+    rows = clip[faces][:, :, [0, 1, 3]]
+    ccw = np.linalg.det(rows) > 0
+    return ~ccw if clockwise else ccw
+
+
+def _object_part(obj, index, scene, view, proj) -> _Part:
+    mesh = _object_mesh(obj, index, scene)
+    modelview = view @ transform.model_matrix(obj.translate, obj.rotate, obj.scale)
+    nmat = transform.normal_matrix(modelview)
+    eye = transform.transform_points(modelview, mesh.positions)
+    clip = np.hstack((eye, np.ones((len(eye), 1)))) @ proj.T
+    p = mesh.positions[mesh.faces]
+    flip = (obj.front_face == "cw") != (np.linalg.det(modelview[:3, :3]) < 0)
+    face_normals = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ nmat.T) * (-1.0 if flip else 1.0)
+    front = _front_faces(clip, mesh.faces, obj.front_face == "cw")
+    keep = {"none": np.ones_like(front), "back": front, "front": ~front}[scene.render.cull]
+    two_side = scene.light_model.two_side
+    colors = mesh.colors if (obj.vertex_colors and mesh.colors is not None) else np.zeros((0, 3))
+    material = lighting.pack_material(obj.material)
+    back_material = lighting.pack_material(obj.back_material or obj.material) if two_side else material
+    return _Part(clip=clip, eye=eye, normals=_unit(mesh.normals @ nmat.T), faces=mesh.faces[keep],
+                 face_normals=face_normals[keep], back=(~front[keep]) & two_side,
+                 colors=np.ascontiguousarray(colors, dtype=np.float64),
+                 material=material, back_material=back_material)
+
+
+class _Frame:
+    """The per-frame constants the shading of every part needs."""
+
+    def __init__(self, scene, view):
+        self.scene = scene
+        self.lights = lighting.pack_lights(scene.lights, view)
+        self.ambient = np.asarray(scene.light_model.ambient, dtype=np.float64)
+        self.local_viewer = bool(scene.light_model.local_viewer)
+        self.phong_specular = scene.render.specular == "phong"
+
+    def light(self, normals, points, material, colors):
+        out = np.empty((len(normals), 3))
+        light_vertices(np.ascontiguousarray(normals), np.ascontiguousarray(points), material, colors,
+                       self.lights, self.ambient, self.local_viewer, self.phong_specular, out)
+        return out
+
+
+def _gouraud(part: _Part, frame: _Frame):
+    """Vertex colors, and a second, back-lit copy of the vertices for back faces."""
+    front = frame.light(part.normals, part.eye, part.material, part.colors)
+    if not part.back.any():
+        return part.clip, front, part.faces
+    back = frame.light(-part.normals, part.eye, part.back_material, part.colors)
+    faces = np.where(part.back[:, None], part.faces + len(part.clip), part.faces)
+    return np.vstack((part.clip, part.clip)), np.vstack((front, back)), faces
+
+
+def _flat_colors(part: _Part, frame: _Frame) -> np.ndarray:
+    """One color per face, computed before clipping so every clipped piece shares it."""
+    sign = np.where(part.back, -1.0, 1.0)[:, None]
+    colors = part.colors[part.faces].mean(axis=1) if len(part.colors) else part.colors
+    if frame.scene.render.flat_at == "centroid":
+        points = part.eye[part.faces].mean(axis=1)
+        normals = part.face_normals * sign
+    else:   # GL_FLAT: the provoking (last) vertex, lit with its own normal
+        last = part.faces[:, 2]
+        points, normals = part.eye[last], part.normals[last] * sign
+        colors = part.colors[last] if len(part.colors) else part.colors
+    front = frame.light(normals, points, part.material, colors)
+    if not part.back.any():
+        return front
+    back = frame.light(normals, points, part.back_material, colors)
+    return np.where(part.back[:, None], back, front)
+
+
+def _unlit_colors(part: _Part) -> np.ndarray:
+    if len(part.colors):
+        return part.colors[part.faces[:, 2]]
+    diffuse = np.where(part.back[:, None], part.back_material[3:6], part.material[3:6])
+    return np.broadcast_to(diffuse, (len(part.faces), 3))
+
+
+def _phong_attributes(part: _Part):
+    return np.hstack((part.normals, part.eye, part.colors)) if len(part.colors) else np.hstack((part.normals, part.eye))
+
+
+def _window(pos: np.ndarray, tris: np.ndarray, width: int, height: int):
+    """Divide and viewport for the vertices the triangles use: snapped x, y; z; 1/w."""
+    used = np.zeros(len(pos), bool)
+    used[tris.ravel()] = True
+    w = np.where(used, pos[:, 3], 1.0)
+    ndc = np.where(used[:, None], pos[:, :3] / w[:, None], 0.0)
+    xy = np.column_stack(((ndc[:, 0] + 1.0) * (width / 2.0), (ndc[:, 1] + 1.0) * (height / 2.0)))
+    fixed = snap(xy)
+    return fixed[:, 0].copy(), fixed[:, 1].copy(), (ndc[:, 2] + 1.0) * 0.5, 1.0 / w
+
+
+def _concat(items):
+    """Concatenate per-part (pos, attrs, faces) with vertex offsets."""
+    offset, faces = 0, []
+    for pos, _, f in items:
+        faces.append(f + offset)
+        offset += len(pos)
+    pos = np.vstack([i[0] for i in items])
+    attrs = np.vstack([i[1] for i in items])
+    return pos, attrs, np.vstack(faces) if faces else np.zeros((0, 3), np.int64)
+
+
+def _lines(parts, scene, stats, depth=None):
+    from scanshade.raster.lines import draw_lines, triangle_edges
+
+    r = scene.render
+    color = np.empty((r.height, r.width, 3), np.float32)
+    color[:] = r.background
+    for part in parts:
+        a, b = triangle_edges(part.faces)
+        p0, p1 = clip_segments(part.clip[a], part.clip[b], r.width, r.height)
+        e0, e1 = p0[:, :3] / p0[:, 3:], p1[:, :3] / p1[:, 3:]
+        sx, sy = r.width / 2.0, r.height / 2.0
+        stats.fragments += draw_lines((e0[:, 0] + 1) * sx, (e0[:, 1] + 1) * sy, (e0[:, 2] + 1) * 0.5,
+                                      (e1[:, 0] + 1) * sx, (e1[:, 1] + 1) * sy, (e1[:, 2] + 1) * 0.5,
+                                      color, depth if depth is not None else np.ones((1, 1), np.float32),
+                                      np.asarray(r.line_color, dtype=np.float64), depth is not None)
+    return color
+
+
+def _fill(items, scene, stats, *, perspective, offset_factor=0.0):
+    r = scene.render
+    pos, attrs, faces = _concat(items)
+    stats.triangles += len(faces)
+    t = time.perf_counter()
+    pos, attrs, tris, src = clip_triangles(pos, attrs, faces, r.width, r.height)
+    xs, ys, zs, iws = _window(pos, tris, r.width, r.height)
+    t = stats.add("geometry", t)
+    stats.clipped_triangles += len(tris)
+    depth, attr_buf, id_buf, fragments = rasterize(
+        xs, ys, zs, iws, attrs, tris, src.astype(np.int32), width=r.width, height=r.height,
+        perspective=perspective, offset_factor=offset_factor)
+    stats.add("raster", t)
+    stats.fragments += fragments
+    return depth, attr_buf, id_buf
+
+
+def _resolve(mode, parts, frame, attr_buf, id_buf, face_colors, stats):
+    r = frame.scene.render
+    color = np.empty((r.height, r.width, 3), np.float32)
+    color[:] = r.background
+    covered = id_buf >= 0
+    t = time.perf_counter()
+    if mode == "gouraud":
+        color[covered] = attr_buf[covered]
+    elif mode == "phong":
+        materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
+        face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
+        out = np.zeros((r.height, r.width, 3))
+        shade_pixels(attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
+                     np.vstack([p.face_normals for p in parts]), materials, frame.lights, frame.ambient,
+                     frame.local_viewer, frame.phong_specular, out)
+        color[covered] = out[covered]
+    else:
+        color[covered] = face_colors[id_buf[covered]]
+    stats.add("shade", t)
+    return color
+
+
+def render_frame(scene, stats: RenderStats | None = None) -> np.ndarray:
+    """Render a loaded scene; returns (height, width, 3) float32, row 0 at the top."""
+    stats = stats if stats is not None else RenderStats()
+    r = scene.render
+    t = time.perf_counter()
+    view, proj = transform.camera_matrices(scene.camera, r.width, r.height)
+    parts = [_object_part(o, i, scene, view, proj) for i, o in enumerate(scene.objects)]
+    t = stats.add("geometry", t)
+    mode = r.shading
+    if mode == "wireframe":
+        color = _lines(parts, scene, stats)
+    elif mode == "hidden-line":
+        empty = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+        depth, _, _ = _fill(empty, scene, stats, perspective=False, offset_factor=1.0)
+        t = time.perf_counter()
+        color = _lines(parts, scene, stats, depth)
+        stats.add("raster", t)
+    else:
+        frame = _Frame(scene, view)
+        face_colors = None
+        if mode == "gouraud":
+            items = [_gouraud(p, frame) for p in parts]
+        elif mode == "phong":
+            items = [(p.clip, _phong_attributes(p), p.faces) for p in parts]
+        else:
+            colors = [_flat_colors(p, frame) if mode == "flat" else _unlit_colors(p) for p in parts]
+            face_colors = np.vstack(colors).astype(np.float32) if colors else np.zeros((0, 3), np.float32)
+            items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+        t = stats.add("shade", t)
+        _, attr_buf, id_buf = _fill(items, scene, stats, perspective=r.interpolation == "perspective")
+        color = _resolve(mode, parts, frame, attr_buf, id_buf, face_colors, stats)
+    return np.ascontiguousarray(np.clip(color[::-1], 0.0, 1.0), dtype=np.float32)
+
+
+def with_overrides(scene, *, shading=None, specular=None, size=None):
+    """The scene with [render] keys replaced (the CLI's --shading, --specular, --size)."""
+    changes = {}
+    if shading is not None:
+        changes["shading"] = shading
+    if specular is not None:
+        changes["specular"] = specular
+    if size is not None:
+        changes["width"], changes["height"] = size
+    return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **changes)) if changes else scene
+
+
+def render(scene, *, shading=None, specular=None, size=None, stats: RenderStats | None = None) -> np.ndarray:
+    """Render a scene (from :func:`scanshade.load_scene`) to a (height, width, 3) float32 array.
+
+    ``shading``, ``specular`` and ``size=(width, height)`` override the
+    scene's [render] keys. Pass a :class:`RenderStats` to learn where the
+    time went.
+    """
+    return render_frame(with_overrides(scene, shading=shading, specular=specular, size=size), stats)

@@ -1,0 +1,96 @@
+"""Vertex snapping and the edge table: what each triangle hands the scanline walk.
+
+Window coordinates are snapped to 1/256 px (round to nearest) and held as
+int64. Coverage is then decided with integers only, so the same edge seen
+from its two triangles gives the same pixels, and a shared edge neither
+cracks nor draws twice.
+
+An edge from (xa, ya) to (xb, yb), ya < yb in 1/256 px, crosses the center
+of scanline y (Yc = 256 y + 128) at X = xa + (Yc - ya) dx / dy. The first
+pixel center at or right of it, ceil((X - 128) / 256), is the exact rational
+``ceil(N / D)`` with
+
+    N(y) = xa dy + (Yc - ya) dx - 128 dy,     D = 256 dy > 0,
+
+and N(y + 1) = N(y) + 256 dx. The walk keeps q = ceil(N / D) and the
+remainder e = q D - N in [0, D) and steps them like Bresenham's DDA, so
+x_left(y + 1) = x_left(y) + dx/dy is exact at every row, however tall the
+edge: no error to accumulate. The span of a row is [q_left, q_right): a
+center exactly on a left edge is in, on a right edge out; rows are the
+half-open [y_min, y_max) of centers, so a center on a bottom edge is in and
+on a top edge out (the contract's rule; Mesa's llvmpipe's).
+
+Magnitudes: clipping keeps |window coordinates| below 2^19 px + the
+viewport, i.e. |x|, |y| < 2^28 in 1/256 px, so |dx|, |dy| < 2^29, and every
+product in N stays below 2^59: int64 never overflows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+SUBPIXEL_BITS = 8
+SUBPIXEL = 1 << SUBPIXEL_BITS      # 256: the snapping grid, 1/256 px
+HALF = SUBPIXEL // 2
+
+
+def snap(window_xy: np.ndarray) -> np.ndarray:
+    """Window coordinates (float) -> int64 in 1/256 px, rounded to nearest."""
+    return np.floor(window_xy * SUBPIXEL + 0.5).astype(np.int64)
+
+
+@njit(cache=True, inline="always")
+def ceil_div(n, d):
+    """ceil(n / d) for integers, d > 0."""
+    return -((-n) // d)
+
+
+@njit(cache=True, inline="always")
+def first_row(y_fixed):
+    """The lowest row whose center lies at or above y_fixed."""
+    return ceil_div(y_fixed - HALF, SUBPIXEL)
+
+
+@njit(cache=True)
+def edge_start(xa, ya, xb, yb, row):
+    """DDA state of edge a->b (ya < yb) at scanline `row`: (q, e, step_q, step_r, d)."""
+    dx = xb - xa
+    dy = yb - ya
+    d = SUBPIXEL * dy
+    n = xa * dy + (row * SUBPIXEL + HALF - ya) * dx - HALF * dy
+    q = ceil_div(n, d)
+    e = q * d - n
+    step = SUBPIXEL * dx
+    step_q = step // d
+    step_r = step - step_q * d
+    return q, e, step_q, step_r, d
+
+
+@njit(cache=True, inline="always")
+def edge_step(q, e, step_q, step_r, d):
+    """The same edge one scanline up: x_left(y + 1) from x_left(y), exactly."""
+    if step_r > e:
+        return q + step_q + 1, e + d - step_r
+    return q + step_q, e - step_r
+
+
+@njit(cache=True)
+def sort_by_y(xs, ys, tri):
+    """The triangle's vertex indices ordered by y (ties by x): vMin, vMid, vMax."""
+    a, b, c = tri[0], tri[1], tri[2]
+    if (ys[b], xs[b]) < (ys[a], xs[a]):
+        a, b = b, a
+    if (ys[c], xs[c]) < (ys[b], xs[b]):
+        b, c = c, b
+        if (ys[b], xs[b]) < (ys[a], xs[a]):
+            a, b = b, a
+    return a, b, c
+
+
+@njit(cache=True)
+def row_range(ys, tri):
+    """Rows [first, end) whose centers the triangle spans, unclamped."""
+    y_min = min(ys[tri[0]], ys[tri[1]], ys[tri[2]])
+    y_max = max(ys[tri[0]], ys[tri[1]], ys[tri[2]])
+    return first_row(y_min), first_row(y_max)

@@ -1,0 +1,227 @@
+"""The scanline walk: bands of rows, active edges, spans, incremental stepping.
+
+Every triangle is set up from its snapped vertices (raster/edges.py): its
+edge table is the major edge eMaj (vMin -> vMax) and the two minor edges
+eBot (vMin -> vMid) and eTop (vMid -> vMax). Each scanline's span runs from
+the left edge's first pixel to the right edge's, both stepped exactly in
+integers. Every interpolated quantity (depth, 1/w, and K attributes) is a
+plane over the window, ``c(x, y) = c0 + (x - x0) dcdx + (y - y0) dcdy``,
+and is stepped
+
+    along the left edge:  C(y + 1) = C(y) + dcdy + (x_left(y + 1) - x_left(y)) dcdx
+    across the span:      c(x0 + k) = C(y) + k dcdx        (the closed form of c(x+1) = c(x) + dcdx)
+
+Precision: the screen is split into bands of BAND rows, and a triangle's
+values are anchored afresh from the plane equation at its first row in
+each band, so no value is ever stepped more than BAND rows along an edge
+(and across at most one span). In float64 each step adds at most one
+rounding of the stepped magnitude, so the error at any pixel is below
+(BAND + 1) * 2^-52 * (|c| + |k dcdx| + |dcdy|): about 1e-14 of the value range
+for spans of 16384 px, whatever the image size. Attribute values are finally
+clamped to the range of the triangle's vertex values, since a pixel center
+inside the triangle is a convex combination of them: rounding can never
+overshoot.
+
+Perspective: with `perspective` the attributes are stepped as c/w with 1/w
+beside them and divided per pixel (OpenGL's result); otherwise they are
+stepped as given (the classic screen-linear Gouraud). Depth is window z,
+affine in screen space either way; test LESS against a float32 buffer
+(the candidate rounded to float32 first, so a surface drawn twice never
+wins against itself).
+
+Parallelism: bands are disjoint sets of rows and a fixed size independent
+of the thread count; each band walks its own list of triangles in
+submission order, so no two threads write one pixel and the image is
+bit-identical for any number of threads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from scanshade.raster.edges import edge_start, edge_step, first_row, row_range, sort_by_y, SUBPIXEL
+
+BAND = 16
+_Z, _IW, _A = 0, 1, 2   # channel layout of the stepped quantities: depth, 1/w, attributes...
+_POLYGON_OFFSET_UNITS = 2.0 ** -24
+
+
+@njit(cache=True)
+def bin_triangles(ys, tris, height):
+    """Triangles per band, as CSR (band_start, band_tris), in submission order."""
+    n_bands = (height + BAND - 1) // BAND
+    counts = np.zeros(n_bands + 1, np.int64)
+    for t in range(tris.shape[0]):
+        r0, r1 = row_range(ys, tris[t])
+        r0, r1 = max(r0, 0), min(r1, height)
+        if r0 < r1:
+            for b in range(r0 // BAND, (r1 - 1) // BAND + 1):
+                counts[b + 1] += 1
+    band_start = np.cumsum(counts)
+    fill = band_start[:-1].copy()
+    band_tris = np.empty(band_start[-1], np.int64)
+    for t in range(tris.shape[0]):
+        r0, r1 = row_range(ys, tris[t])
+        r0, r1 = max(r0, 0), min(r1, height)
+        if r0 < r1:
+            for b in range(r0 // BAND, (r1 - 1) // BAND + 1):
+                band_tris[fill[b]] = t
+                fill[b] += 1
+    return band_start, band_tris
+
+
+@njit(cache=True)
+def _plane(xs, ys, v0, v1, v2, vals, gx, gy):
+    """Gradients of every channel over the snapped triangle; False when it has no area."""
+    e1x, e1y = xs[v1] - xs[v0], ys[v1] - ys[v0]
+    e2x, e2y = xs[v2] - xs[v0], ys[v2] - ys[v0]
+    det_fixed = e1x * e2y - e2x * e1y
+    if det_fixed == 0:
+        return False
+    s = 1.0 / SUBPIXEL
+    det = det_fixed * s * s
+    for c in range(vals.shape[1]):
+        d1 = vals[1, c] - vals[0, c]
+        d2 = vals[2, c] - vals[0, c]
+        gx[c] = (d1 * e2y * s - d2 * e1y * s) / det
+        gy[c] = (d2 * e1x * s - d1 * e2x * s) / det
+    return True
+
+
+@njit(cache=True)
+def _load_channels(zs, iws, attrs, verts, perspective, vals, lo, hi):
+    """Per-vertex channel values: z, 1/w, then attributes (times 1/w in perspective)."""
+    k_attr = attrs.shape[1]
+    for i in range(3):
+        v = verts[i]
+        vals[i, _Z] = zs[v]
+        vals[i, _IW] = iws[v] if perspective else 1.0
+        for c in range(k_attr):
+            vals[i, _A + c] = attrs[v, c] * vals[i, _IW]
+    for c in range(k_attr):
+        lo[c] = min(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
+        hi[c] = max(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
+
+
+@njit(cache=True)
+def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
+          depth, attr_buf, id_buf):
+    """Pixels [x_begin, x_end) of row y; `row` holds the channels at pixel x_first."""
+    k_attr = attr_buf.shape[2]
+    written = 0
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        z = np.float32(row[_Z] + k * gx[_Z] + z_offset)
+        if z < depth[y, x]:
+            depth[y, x] = z
+            id_buf[y, x] = tri_id
+            scale = 1.0 / (row[_IW] + k * gx[_IW]) if perspective else 1.0
+            for c in range(k_attr):
+                value = (row[_A + c] + k * gx[_A + c]) * scale
+                attr_buf[y, x, c] = min(max(value, lo[c]), hi[c])
+            written += 1
+    return written
+
+
+@njit(cache=True)
+def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
+              vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf):
+    """Rasterize the rows of triangle t that lie in [band_y0, band_y1)."""
+    width = depth.shape[1]
+    v0, v1, v2 = sort_by_y(xs, ys, tris[t])
+    r_begin = max(first_row(ys[v0]), band_y0)
+    r_end = min(first_row(ys[v2]), band_y1)
+    if r_begin >= r_end:
+        return 0
+    verts = (v0, v1, v2)
+    _load_channels(zs, iws, attrs, verts, perspective, vals, lo, hi)
+    if not _plane(xs, ys, v0, v1, v2, vals, gx, gy):
+        return 0
+    z_offset = 0.0
+    if offset_factor != 0.0:
+        z_offset = offset_factor * (max(abs(gx[_Z]), abs(gy[_Z])) + _POLYGON_OFFSET_UNITS)
+    # The mid vertex right of eMaj (pointing up) puts eMaj on the left.
+    major_left = ((xs[v2] - xs[v0]) * (ys[v1] - ys[v0]) - (ys[v2] - ys[v0]) * (xs[v1] - xs[v0])) < 0
+    r_mid = first_row(ys[v1])
+    maj = edge_start(xs[v0], ys[v0], xs[v2], ys[v2], r_begin)
+    q_maj, e_maj = maj[0], maj[1]
+    written = 0
+    y = r_begin
+    for part in range(2):  # eBot below the mid vertex's row, eTop from it on
+        if part == 0:
+            a, b, stop = v0, v1, min(r_mid, r_end)
+        else:
+            a, b, stop = v1, v2, r_end
+        if y >= stop:
+            continue
+        mnr = edge_start(xs[a], ys[a], xs[b], ys[b], y)
+        q_mnr, e_mnr = mnr[0], mnr[1]
+        while y < stop:
+            ql, qr = (q_maj, q_mnr) if major_left else (q_mnr, q_maj)
+            if y == r_begin or (part == 1 and y == r_mid):
+                # (Re-)anchor: the channels at the left edge's first pixel center, exactly.
+                px = ql + 0.5 - xs[v0] / SUBPIXEL
+                py = y + 0.5 - ys[v0] / SUBPIXEL
+                for c in range(vals.shape[1]):
+                    row[c] = vals[0, c] + px * gx[c] + py * gy[c]
+            if ql < qr:
+                written += _span(y, ql, max(ql, 0), min(qr, width), row, gx, z_offset, perspective,
+                                 lo, hi, ids[t], depth, attr_buf, id_buf)
+            q_maj, e_maj = edge_step(q_maj, e_maj, maj[2], maj[3], maj[4])
+            q_mnr, e_mnr = edge_step(q_mnr, e_mnr, mnr[2], mnr[3], mnr[4])
+            ql_next = q_maj if major_left else q_mnr
+            for c in range(vals.shape[1]):
+                row[c] += gy[c] + (ql_next - ql) * gx[c]
+            y += 1
+    return written
+
+
+@njit(cache=True, parallel=True)
+def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
+                 band_start, band_tris, depth, attr_buf, id_buf):
+    """Every band in parallel; returns the number of fragments that passed the depth test."""
+    height = depth.shape[0]
+    n_bands = band_start.shape[0] - 1
+    n_chan = attrs.shape[1] + _A
+    written = np.zeros(n_bands, np.int64)
+    for b in prange(n_bands):
+        vals = np.empty((3, n_chan))
+        gx = np.empty(n_chan)
+        gy = np.empty(n_chan)
+        row = np.empty(n_chan)
+        lo = np.empty(max(attrs.shape[1], 1))
+        hi = np.empty(max(attrs.shape[1], 1))
+        y0 = b * BAND
+        y1 = min(y0 + BAND, height)
+        for j in range(band_start[b], band_start[b + 1]):
+            t = band_tris[j]
+            written[b] += _triangle(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
+                                    perspective, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
+    return written.sum()
+
+
+def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=True,
+              offset_factor=0.0, depth=None, attr_buf=None, id_buf=None):
+    """Fill triangles into depth, attribute and id buffers (window rows: y = 0 at the bottom).
+
+    xs, ys: (V,) int64 snapped window coordinates (raster/edges.py: snap);
+    zs: (V,) window depth; iws: (V,) 1/w; attrs: (V, K) attributes to
+    interpolate; tris: (T, 3) vertex indices; ids: (T,) int32 written to
+    the id buffer where a triangle wins the depth test. Buffers may be
+    passed in to draw over what is there; missing ones start cleared.
+    Returns (depth, attr_buf, id_buf, fragments).
+    """
+    attrs = np.ascontiguousarray(attrs, dtype=np.float64).reshape(len(xs), -1)
+    if depth is None:
+        depth = np.ones((height, width), np.float32)
+    if attr_buf is None:
+        attr_buf = np.zeros((height, width, attrs.shape[1]), np.float32)
+    if id_buf is None:
+        id_buf = np.full((height, width), -1, np.int32)
+    tris = np.ascontiguousarray(tris, dtype=np.int64).reshape(-1, 3)
+    band_start, band_tris = bin_triangles(ys, tris, height)
+    fragments = raster_bands(xs, ys, np.asarray(zs, np.float64), np.asarray(iws, np.float64), attrs,
+                             tris, np.asarray(ids, np.int32), float(offset_factor), bool(perspective),
+                             band_start, band_tris, depth, attr_buf, id_buf)
+    return depth, attr_buf, id_buf, int(fragments)

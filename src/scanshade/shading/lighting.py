@@ -1,0 +1,200 @@
+"""The lighting equation of the contract (OpenGL 1.x, per channel), in Numba.
+
+    c = e + a_global rho_a
+          + sum_i atten_i spot_i (a_i rho_a + d_i rho_d max(n.s_i, 0)
+                                  + sp_i rho_s [n.s_i > 0] max(n.h_i, 0)^f)
+
+Lights and materials arrive packed in float64 rows (see pack_lights and
+pack_material) so that kernels see only arrays and numbers.
+
+Guards, each decided without fastmath so NaN and inf keep their meaning:
+- D = 0 (the point at a local light): s is taken as 0, so n.s = 0 and only
+  the ambient part remains; with k_c = 0 the attenuation is +inf, a product
+  with 0 is 0 (never inf * 0 = NaN), and the final clamp makes inf 1.
+- s + v = 0 (the light exactly behind the viewer's direction) gives h = 0.
+- x^0 = 1 for every x >= 0, 0^0 included (C's pow does exactly that).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# Packed light row
+L_POS, L_AMB, L_DIF, L_SPE, L_DIR = 0, 4, 7, 10, 13
+L_COS_CUTOFF, L_SPOT_EXP, L_ATT, L_IS_SPOT = 16, 17, 18, 21
+LIGHT_WIDTH = 22
+# Packed material row
+M_AMB, M_DIF, M_SPE, M_EMI, M_SHINE, M_ALPHA = 0, 3, 6, 9, 12, 13
+MATERIAL_WIDTH = 14
+
+
+def pack_material(material) -> np.ndarray:
+    row = np.zeros(MATERIAL_WIDTH)
+    row[M_AMB:M_AMB + 3] = material.ambient
+    row[M_DIF:M_DIF + 3] = material.diffuse[:3]
+    row[M_SPE:M_SPE + 3] = material.specular
+    row[M_EMI:M_EMI + 3] = material.emission
+    row[M_SHINE] = material.shininess
+    row[M_ALPHA] = material.alpha
+    return row
+
+
+def pack_lights(lights, view: np.ndarray) -> np.ndarray:
+    """Lights in eye space (the contract's Spaces), one row each."""
+    rows = np.zeros((len(lights), LIGHT_WIDTH))
+    for i, light in enumerate(lights):   # at most 8: a loop over lights, not over vertices
+        pos = np.asarray(light.position, dtype=np.float64)
+        direction = np.asarray(light.spot_direction, dtype=np.float64)
+        if light.space == "world":
+            pos = view @ pos
+            direction = view[:3, :3] @ direction
+        if pos[3] == 0.0:
+            pos[:3] /= np.linalg.norm(pos[:3])
+        rows[i, L_POS:L_POS + 4] = pos
+        rows[i, L_AMB:L_AMB + 3] = light.ambient
+        rows[i, L_DIF:L_DIF + 3] = light.diffuse
+        rows[i, L_SPE:L_SPE + 3] = light.specular
+        rows[i, L_DIR:L_DIR + 3] = direction / np.linalg.norm(direction)
+        rows[i, L_COS_CUTOFF] = math.cos(math.radians(light.spot_cutoff))
+        rows[i, L_SPOT_EXP] = light.spot_exponent
+        rows[i, L_ATT:L_ATT + 3] = light.attenuation
+        rows[i, L_IS_SPOT] = 0.0 if light.spot_cutoff == 180.0 else 1.0
+    return rows
+
+
+@njit(cache=True, error_model="numpy")
+def _clamp01(x):
+    return min(max(x, 0.0), 1.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _to_light(light, px, py, pz):
+    """(s, attenuation, spot) of one light at eye-space point p."""
+    if light[L_POS + 3] == 0.0:
+        sx, sy, sz = light[L_POS], light[L_POS + 1], light[L_POS + 2]
+        atten = 1.0
+    else:
+        dx, dy, dz = light[L_POS] - px, light[L_POS + 1] - py, light[L_POS + 2] - pz
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if dist > 0.0:
+            sx, sy, sz = dx / dist, dy / dist, dz / dist
+        else:
+            sx, sy, sz = 0.0, 0.0, 0.0
+        denom = light[L_ATT] + light[L_ATT + 1] * dist + light[L_ATT + 2] * dist * dist
+        atten = 1.0 / denom if denom > 0.0 else np.inf
+    spot = 1.0
+    if light[L_IS_SPOT] != 0.0:
+        cos_angle = -(sx * light[L_DIR] + sy * light[L_DIR + 1] + sz * light[L_DIR + 2])
+        if cos_angle >= light[L_COS_CUTOFF]:
+            spot = max(cos_angle, 0.0) ** light[L_SPOT_EXP]
+        else:
+            spot = 0.0
+    return sx, sy, sz, atten, spot
+
+
+@njit(cache=True, error_model="numpy")
+def _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, shininess, phong_specular):
+    if not n_dot_s > 0.0:
+        return 0.0
+    if phong_specular:
+        rx, ry, rz = 2.0 * n_dot_s * nx - sx, 2.0 * n_dot_s * ny - sy, 2.0 * n_dot_s * nz - sz
+        cosine = rx * vx + ry * vy + rz * vz
+    else:
+        hx, hy, hz = sx + vx, sy + vy, sz + vz
+        length = math.sqrt(hx * hx + hy * hy + hz * hz)
+        cosine = (nx * hx + ny * hy + nz * hz) / length if length > 0.0 else 0.0
+    return max(cosine, 0.0) ** shininess
+
+
+@njit(cache=True, error_model="numpy")
+def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
+                lights, global_ambient, local_viewer, phong_specular):
+    """The clamped color at one point: unit normal n, eye-space position p.
+
+    The material's ambient and diffuse are passed apart (amb_*, dif_*) so
+    that vertex colors can stand in for them (GL_COLOR_MATERIAL).
+    """
+    r = mat[M_EMI] + global_ambient[0] * amb_r
+    g = mat[M_EMI + 1] + global_ambient[1] * amb_g
+    b = mat[M_EMI + 2] + global_ambient[2] * amb_b
+    if local_viewer:
+        length = math.sqrt(px * px + py * py + pz * pz)
+        vx, vy, vz = (-px / length, -py / length, -pz / length) if length > 0.0 else (0.0, 0.0, 1.0)
+    else:
+        vx, vy, vz = 0.0, 0.0, 1.0
+    for i in range(lights.shape[0]):
+        light = lights[i]
+        sx, sy, sz, atten, spot = _to_light(light, px, py, pz)
+        n_dot_s = nx * sx + ny * sy + nz * sz
+        lambert = max(n_dot_s, 0.0)
+        spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE], phong_specular)
+        tr = light[L_AMB] * amb_r + light[L_DIF] * dif_r * lambert + light[L_SPE] * mat[M_SPE] * spec
+        tg = light[L_AMB + 1] * amb_g + light[L_DIF + 1] * dif_g * lambert + light[L_SPE + 1] * mat[M_SPE + 1] * spec
+        tb = light[L_AMB + 2] * amb_b + light[L_DIF + 2] * dif_b * lambert + light[L_SPE + 2] * mat[M_SPE + 2] * spec
+        if spot != 0.0:   # a product with 0 is 0, even when the attenuation is infinite
+            factor = atten * spot
+            r += factor * tr if tr != 0.0 else 0.0
+            g += factor * tg if tg != 0.0 else 0.0
+            b += factor * tb if tb != 0.0 else 0.0
+    return _clamp01(r), _clamp01(g), _clamp01(b)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambient,
+                   local_viewer, phong_specular, out):
+    """out[v] = the clamped color at every vertex (Gouraud's and flat's input).
+
+    vertex_colors: (V, 3) colors replacing the material's ambient and
+    diffuse, or a (0, 3) array for the material's own.
+    """
+    use_colors = vertex_colors.shape[0] > 0
+    for v in prange(normals.shape[0]):
+        if use_colors:
+            ar, ag, ab = vertex_colors[v, 0], vertex_colors[v, 1], vertex_colors[v, 2]
+            dr, dg, db = ar, ag, ab
+        else:
+            ar, ag, ab = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
+            dr, dg, db = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+        out[v, 0], out[v, 1], out[v, 2] = light_point(
+            normals[v, 0], normals[v, 1], normals[v, 2],
+            positions[v, 0], positions[v, 1], positions[v, 2],
+            mat, ar, ag, ab, dr, dg, db, lights, global_ambient, local_viewer, phong_specular)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
+                 global_ambient, local_viewer, phong_specular, out):
+    """Phong shading: light every covered pixel from its interpolated normal and position.
+
+    attr_buf[y, x] holds (n, p) or (n, p, vertex color); the normal is
+    renormalized here. A normal that interpolation cancelled (length 0)
+    falls back to the face's own normal. Back faces (face_back) are lit with
+    their material and the normal negated, as two-sided lighting says.
+    """
+    use_colors = attr_buf.shape[2] >= 9
+    for y in prange(id_buf.shape[0]):
+        for x in range(id_buf.shape[1]):
+            f = id_buf[y, x]
+            if f < 0:
+                continue
+            nx, ny, nz = attr_buf[y, x, 0], attr_buf[y, x, 1], attr_buf[y, x, 2]
+            length = math.sqrt(nx * nx + ny * ny + nz * nz)
+            if length > 0.0 and math.isfinite(length):
+                nx, ny, nz = nx / length, ny / length, nz / length
+            else:
+                nx, ny, nz = face_normal[f, 0], face_normal[f, 1], face_normal[f, 2]
+            if face_back[f]:
+                nx, ny, nz = -nx, -ny, -nz
+            mat = materials[face_material[f]]
+            if use_colors:
+                ar, ag, ab = attr_buf[y, x, 6], attr_buf[y, x, 7], attr_buf[y, x, 8]
+                dr, dg, db = ar, ag, ab
+            else:
+                ar, ag, ab = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
+                dr, dg, db = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+            out[y, x, 0], out[y, x, 1], out[y, x, 2] = light_point(
+                nx, ny, nz, attr_buf[y, x, 3], attr_buf[y, x, 4], attr_buf[y, x, 5],
+                mat, ar, ag, ab, dr, dg, db, lights, global_ambient, local_viewer, phong_specular)

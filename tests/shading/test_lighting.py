@@ -1,0 +1,174 @@
+"""The lighting kernel against an independent NumPy evaluation of the contract's equation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from scanshade.scene.model import Light, Material
+from scanshade.shading.lighting import light_vertices, pack_lights, pack_material
+
+
+def reference_color(n, p, mat, lights, view, global_ambient, local_viewer, phong_specular):
+    """The contract's equation, written out once more in plain NumPy, per point."""
+    amb, dif, spe = np.array(mat.ambient), np.array(mat.diffuse[:3]), np.array(mat.specular)
+    c = np.array(mat.emission) + np.array(global_ambient) * amb
+    v = -p / np.linalg.norm(p) if local_viewer else np.array([0.0, 0.0, 1.0])
+    for light in lights:
+        pos = np.array(light.position, float)
+        d = np.array(light.spot_direction, float)
+        if light.space == "world":
+            pos, d = view @ pos, view[:3, :3] @ d
+        if pos[3] == 0:
+            s, atten = pos[:3] / np.linalg.norm(pos[:3]), 1.0
+        else:
+            to = pos[:3] - p
+            dist = np.linalg.norm(to)
+            s = to / dist
+            kc, kl, kq = light.attenuation
+            atten = 1.0 / (kc + kl * dist + kq * dist * dist)
+        spot = 1.0
+        if light.spot_cutoff != 180.0:
+            cos_angle = -s @ (d / np.linalg.norm(d))
+            spot = max(cos_angle, 0.0) ** light.spot_exponent if cos_angle >= math.cos(math.radians(light.spot_cutoff)) else 0.0
+        ns = n @ s
+        if phong_specular:
+            cosine = (2 * ns * n - s) @ v
+        else:
+            h = (s + v) / np.linalg.norm(s + v)
+            cosine = n @ h
+        spec = max(cosine, 0.0) ** mat.shininess if ns > 0 else 0.0
+        c = c + atten * spot * (np.array(light.ambient) * amb + np.array(light.diffuse) * dif * max(ns, 0.0)
+                                + np.array(light.specular) * spe * spec)
+    return np.clip(c, 0.0, 1.0)
+
+
+def kernel_colors(normals, points, mat, lights, view, global_ambient, local_viewer, phong_specular):
+    out = np.empty((len(normals), 3))
+    light_vertices(normals, points, pack_material(mat), np.zeros((0, 3)), pack_lights(lights, view),
+                   np.array(global_ambient, float), local_viewer, phong_specular, out)
+    return out
+
+
+def random_light(rng, spot=False):
+    local = rng.random() < 0.5
+    xyz = rng.normal(size=3) * 3
+    space = str(rng.choice(["world", "eye"]))
+    # a spot aims near the sample's center, (0, 0, -4) in eye space, so its cone sees some points
+    target = np.array([0.0, 0.0, -4.0]) if space == "eye" else np.linalg.solve(VIEW, [0, 0, -4.0, 1])[:3]
+    aim = target + rng.normal(size=3) * 0.5 - (xyz if local else 0.0)
+    return Light(position=(*xyz, 1.0 if local else 0.0), space=space,
+                 ambient=tuple(rng.random(3) * 0.3), diffuse=tuple(rng.random(3)), specular=tuple(rng.random(3)),
+                 spot_direction=tuple(aim if spot else rng.normal(size=3)),
+                 spot_cutoff=float(rng.uniform(10, 90)) if spot else 180.0,
+                 spot_exponent=float(rng.uniform(0, 20)) if spot else 0.0,
+                 attenuation=(float(rng.uniform(0.5, 1.5)), float(rng.uniform(0, 0.3)), float(rng.uniform(0, 0.1))))
+
+
+def random_material(rng):
+    return Material(ambient=tuple(rng.random(3) * 0.3), diffuse=tuple(rng.random(3) * 0.8),
+                    specular=tuple(rng.random(3)), emission=tuple(rng.random(3) * 0.1),
+                    shininess=float(rng.choice([0.0, 1.0, 12.8, 51.2, 128.0])))
+
+
+VIEW = np.array([[0.8, 0.0, -0.6, 0.3], [0.0, 1.0, 0.0, -0.2], [0.6, 0.0, 0.8, -4.0], [0, 0, 0, 1.0]])
+
+
+@pytest.mark.parametrize("phong_specular", [False, True])
+@pytest.mark.parametrize("local_viewer", [False, True])
+@pytest.mark.parametrize("spot", [False, True])
+def test_random_points_match_numpy_reference(phong_specular, local_viewer, spot):
+    rng = np.random.default_rng(7 + 2 * phong_specular + 4 * local_viewer + 8 * spot)
+    spread = []
+    for _ in range(6):
+        lights = [random_light(rng, spot) for _ in range(int(rng.integers(1, 9)))]
+        mat = random_material(rng)
+        normals = rng.normal(size=(200, 3))
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        points = rng.normal(size=(200, 3)) + [0, 0, -4]
+        got = kernel_colors(normals, points, mat, lights, VIEW, (0.2, 0.1, 0.3), local_viewer, phong_specular)
+        want = np.array([reference_color(n, p, mat, lights, VIEW, (0.2, 0.1, 0.3), local_viewer, phong_specular)
+                         for n, p in zip(normals, points)])
+        np.testing.assert_allclose(got, want, atol=1e-5, rtol=0)
+        spread.append(got.std(axis=0).max())
+    assert max(spread) > 0.05   # the points really differ: the sample exercises the equation
+
+
+def test_two_sided_back_face_is_the_negated_normal_with_the_back_material():
+    rng = np.random.default_rng(3)
+    lights = [random_light(rng) for _ in range(3)]
+    front, back = random_material(rng), random_material(rng)
+    n = np.array([[0.0, 0.0, -1.0]])        # facing away from the viewer
+    p = np.array([[0.1, 0.2, -4.0]])
+    got = kernel_colors(-n, p, back, lights, VIEW, (0.2, 0.2, 0.2), False, False)
+    want = reference_color(-n[0], p[0], back, lights, VIEW, (0.2, 0.2, 0.2), False, False)
+    np.testing.assert_allclose(got[0], want, atol=1e-5)
+    assert not np.allclose(got[0], kernel_colors(n, p, front, lights, VIEW, (0.2, 0.2, 0.2), False, False)[0])
+
+
+def spot_light(cutoff, exponent=0.0):
+    # at the eye-space origin, pointing down -z; the test point's angle is set by its position
+    return Light(position=(0.0, 0.0, 0.0, 1.0), space="eye", ambient=(0.0, 0.0, 0.0), diffuse=(1.0, 1.0, 1.0),
+                 specular=(0.0, 0.0, 0.0), spot_direction=(0.0, 0.0, -1.0), spot_cutoff=cutoff, spot_exponent=exponent)
+
+
+def point_at_angle(degrees):
+    a = math.radians(degrees)
+    return np.array([[math.sin(a), 0.0, -math.cos(a)]])
+
+
+@pytest.mark.parametrize("angle, expected", [(20.0, 1.0), (40.0, 0.0)])
+def test_spot_cone_inside_and_outside(angle, expected):
+    mat = Material(ambient=(0, 0, 0), diffuse=(1, 1, 1))
+    p = point_at_angle(angle)
+    got = kernel_colors(-p, p, mat, [spot_light(30.0)], np.eye(4), (0, 0, 0), False, False)
+    np.testing.assert_allclose(got[0], [expected] * 3, atol=1e-12)
+
+
+def test_spot_cone_edge_is_inside_and_exponent_applies():
+    # a point exactly on the cone's edge: -s.d == cos(cutoff) is inside (the contract's >=)
+    cutoff = 60.0                                  # cos(60) = 0.5, exact in binary
+    mat = Material(ambient=(0, 0, 0), diffuse=(1, 1, 1))
+    p = np.array([[math.sqrt(3.0) / 2.0 * 2.0, 0.0, -1.0]])  # angle 60 deg, distance 2
+    s = -p[0] / np.linalg.norm(p[0])
+    cos_angle = -s @ np.array([0.0, 0.0, -1.0])
+    light = spot_light(cutoff, exponent=2.0)
+    got = kernel_colors(s[None, :], p, mat, [light], np.eye(4), (0, 0, 0), False, False)
+    if cos_angle >= 0.5:
+        np.testing.assert_allclose(got[0], [cos_angle ** 2] * 3, atol=1e-12)
+    else:  # the rounding of p put it a hair outside: then it must be dark, not half-lit
+        np.testing.assert_allclose(got[0], [0.0] * 3)
+    assert cos_angle == pytest.approx(0.5, abs=1e-15)
+
+
+def test_attenuation_halves_at_the_right_distance():
+    light = Light(position=(0.0, 0.0, 0.0, 1.0), space="eye", diffuse=(1, 1, 1), specular=(0, 0, 0),
+                  attenuation=(0.0, 0.0, 0.25))            # 1 / (0.25 D^2): 1 at D = 2
+    mat = Material(ambient=(0, 0, 0), diffuse=(0.5, 0.5, 0.5))
+    p = np.array([[0.0, 0.0, -2.0], [0.0, 0.0, -4.0]])
+    got = kernel_colors(np.array([[0, 0, 1.0], [0, 0, 1.0]]), p, mat, [light], np.eye(4), (0, 0, 0), False, False)
+    np.testing.assert_allclose(got[:, 0], [0.5, 0.125], atol=1e-15)
+
+
+def test_point_at_the_light_with_no_constant_attenuation_gives_clamped_ambient_not_nan():
+    light = Light(position=(0.0, 0.0, -3.0, 1.0), space="eye", ambient=(0.1, 0.0, 0.0),
+                  diffuse=(1, 1, 1), attenuation=(0.0, 1.0, 0.0))
+    mat = Material(ambient=(0.5, 0.5, 0.5), diffuse=(1, 1, 1), specular=(1, 1, 1), shininess=0.0)
+    got = kernel_colors(np.array([[0, 0, 1.0]]), np.array([[0, 0, -3.0]]), mat, [light], np.eye(4),
+                        (0, 0, 0), False, False)
+    # red: ambient 0.05 times an infinite attenuation, clamped to 1; green/blue: 0 * inf counts as 0
+    np.testing.assert_array_equal(got[0], [1.0, 0.0, 0.0])
+
+
+def test_shininess_zero_makes_specular_one_wherever_n_dot_s_is_positive():
+    light = Light(position=(1.0, 0.0, 1.0, 0.0), space="eye", diffuse=(0, 0, 0), specular=(1, 1, 1))
+    mat = Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(0.25, 0.5, 1.0), shininess=0.0)
+    normals = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])   # n.s > 0, then n.s < 0
+    got = kernel_colors(normals, np.array([[0, 0, -3.0]] * 2), mat, [light], np.eye(4), (0, 0, 0), False, False)
+    np.testing.assert_array_equal(got, [[0.25, 0.5, 1.0], [0.0, 0.0, 0.0]])
+
+
+def test_no_lights_is_emission_plus_global_ambient():
+    mat = Material(ambient=(0.5, 0.25, 1.0), emission=(0.1, 0.0, 0.0))
+    got = kernel_colors(np.array([[0, 0, 1.0]]), np.array([[0, 0, -1.0]]), mat, [], np.eye(4), (0.2, 0.2, 0.2), False, False)
+    np.testing.assert_allclose(got[0], [0.2, 0.05, 0.2], atol=1e-15)
