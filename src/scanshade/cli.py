@@ -109,5 +109,10 @@ def render(scene, output, shading, specular, size, stats):
         _print_stats(frame_stats, t1 - t0, t3 - t2)
 
 
+# Commands that live in their own modules (their heavy imports stay inside them).
+# Each module defines one click command; one line here registers it.
+# -- registered commands --
+
+
 if __name__ == "__main__":
     main()

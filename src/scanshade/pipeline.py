@@ -61,7 +61,8 @@ def _unit(v: np.ndarray) -> np.ndarray:
         return np.where(length > 0, v / length, 0.0)
 
 
-def _object_mesh(obj, index, scene):
+def object_mesh(obj, index, scene):
+    """The object's mesh as the pipeline draws it: normals present, smooth or faceted."""
     from scanshade.geometry.meshes import load_mesh_file, prepare_mesh
     from scanshade.geometry.primitives import make_primitive
 
@@ -69,7 +70,7 @@ def _object_mesh(obj, index, scene):
         mesh = make_primitive(obj.mesh.primitive, **dict(obj.mesh.params))
     else:
         mesh = load_mesh_file(obj.mesh.path, source=scene.source, table=f"object.{index}")
-    return prepare_mesh(mesh, smooth=obj.smooth, crease_angle=obj.crease_angle)
+    return prepare_mesh(mesh, smooth=obj.smooth, crease_angle=obj.crease_angle, front_face=obj.front_face)
 
 
 def _front_faces(clip: np.ndarray, faces: np.ndarray, clockwise: bool) -> np.ndarray:
@@ -80,7 +81,7 @@ def _front_faces(clip: np.ndarray, faces: np.ndarray, clockwise: bool) -> np.nda
 
 
 def _object_part(obj, index, scene, view, proj) -> _Part:
-    mesh = _object_mesh(obj, index, scene)
+    mesh = object_mesh(obj, index, scene)
     modelview = view @ transform.model_matrix(obj.translate, obj.rotate, obj.scale)
     nmat = transform.normal_matrix(modelview)
     eye = transform.transform_points(modelview, mesh.positions)

@@ -10,9 +10,11 @@ primitive decomposition (so the provoking vertex of flat shading is the
 one OpenGL uses).
 
 Two things differ on purpose. Every face runs counter-clockwise seen from
-outside (GLUT draws the teapot clockwise), and faces that the library
-leaves with zero area (the quad strips reaching a pole or an apex) are
-dropped rather than drawn invisibly. Where GLUT gives no texture
+outside (GLUT draws the teapot clockwise), and the quadrics' faces that
+GLU leaves with zero area (the quad strips reaching a pole or an apex)
+are dropped rather than drawn invisibly. The teapot keeps GLUT's
+2 * grid^2 triangles per patch, the collapsed ones at the lid's knob and
+the bottom's center included. Where GLUT gives no texture
 coordinates (cube, torus, caps) the ones here are documented at each
 function.
 
@@ -22,6 +24,7 @@ over the teapot's patches.
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import numpy as np
@@ -374,8 +377,8 @@ def torus(inner: float = 0.25, outer: float = 1.0, sides: int = 16, rings: int =
     outer = _length("outer", outer)
     sides = _count("sides", sides, 3)
     rings = _count("rings", rings, 3)
-    sin_ring, cos_ring = _closed_circle(rings)
-    sin_side, cos_side = _closed_circle(sides)
+    sin_ring, cos_ring = _slice_circle(rings)
+    sin_side, cos_side = _slice_circle(sides)
     distance = outer + inner * cos_side  # from the axis, per side
     positions = np.stack(
         np.broadcast_arrays(
@@ -518,10 +521,6 @@ def _slice_circle(slices: int) -> tuple[np.ndarray, np.ndarray]:
     return sin, cos
 
 
-def _closed_circle(count: int) -> tuple[np.ndarray, np.ndarray]:
-    return _slice_circle(count)
-
-
 def _compact(mesh: Mesh) -> Mesh:
     """Drop zero-area faces (two corners at one point) and unused vertices."""
     p = mesh.positions[mesh.faces]
@@ -587,6 +586,6 @@ _BUILDERS = {
 
 # Each primitive's parameters and their defaults, in the contract's order.
 PRIMITIVES: dict[str, dict[str, float | int]] = {
-    name: dict(zip(build.__code__.co_varnames[: build.__code__.co_argcount], build.__defaults__))
+    name: {key: p.default for key, p in inspect.signature(build).parameters.items()}
     for name, build in _BUILDERS.items()
 }

@@ -1,0 +1,401 @@
+"""Mesh files in, and the vertex normals every shading mode needs.
+
+A scene's ``mesh`` may be a file trimesh reads. What OpenGL would be given
+is what the file holds: its vertex normals only when it really stores them
+(trimesh makes up normals on request, which must not pass for the file's),
+its texture coordinates and its vertex colors. Everything else is computed
+here the way the scene format says: smooth normals that stay faceted
+across edges sharper than ``crease_angle``, or face normals everywhere for
+``smooth = false``.
+
+trimesh is imported only when a file is loaded: a scene of primitives, or
+``scanshade --help``, should not pay for it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from scanshade.errors import SceneError
+from scanshade.geometry.mesh import Mesh
+
+# Where no face says which way a vertex faces (only zero-area faces meet
+# there), any unit vector is as good as another; it must not be NaN.
+FALLBACK_NORMAL = (0.0, 0.0, 1.0)
+
+# Slack on the crease test, so that a face is always within 0 degrees of
+# itself despite rounding.
+_CREASE_SLACK = 1e-12
+
+# A normal this close to unit length is left as it is.
+_UNIT_SLACK = 1e-12
+
+
+def load_mesh_file(path, *, source: str, table: str) -> Mesh:
+    """The triangles of a mesh file, with what the file says of its vertices.
+
+    normals, uvs and colors are None unless the file has them for every
+    part (a scene file's parts are concatenated with their transforms).
+    Any problem is a SceneError on key ``mesh`` of ``table`` in ``source``.
+    """
+    label = str(path)
+
+    def fail(message: str) -> SceneError:
+        return SceneError(source, table, "mesh", f"{label}: {message}")
+
+    if not Path(path).is_file():
+        raise fail("no such file")
+    import trimesh
+
+    try:
+        loaded = trimesh.load(str(path), process=False)
+    except Exception as error:  # trimesh's loaders raise whatever their parser does
+        raise fail(f"cannot be read as a mesh ({type(error).__name__}: {error})") from None
+
+    parts = [_part_arrays(geometry, transform) for geometry, transform in _triangle_parts(loaded)]
+    parts = [part for part in parts if part["faces"].shape[0] > 0]
+    if not parts:
+        raise fail("has no faces (expected a triangle mesh)")
+    mesh = _join_parts(parts)
+
+    if not np.all(np.isfinite(mesh.positions)):
+        raise fail("has vertex coordinates that are NaN or infinite")
+    if mesh.faces.min() < 0 or mesh.faces.max() >= mesh.n_vertices:
+        raise fail(f"has faces that index vertices outside 0..{mesh.n_vertices - 1}")
+    if mesh.normals is not None:
+        mesh = _with(mesh, normals=repair_normals(mesh.positions, mesh.faces, mesh.normals))
+    return mesh
+
+
+def prepare_mesh(
+    mesh: Mesh, *, smooth: bool, crease_angle: float, front_face: str = "ccw"
+) -> Mesh:
+    """A mesh that has unit normals at every vertex, as the object asks.
+
+    smooth: the mesh's own normals when it has them, else smooth normals
+    computed with crease_angle (degrees). Not smooth: every face gets its
+    own three vertices, all with the face's normal. Computed normals point
+    out of front faces, so for front_face = "cw" they are negated; normals
+    the mesh brings are never changed but for normalizing.
+    """
+    sign = _front_sign(front_face)
+    if smooth and mesh.normals is not None:
+        normals = repair_normals(mesh.positions, mesh.faces, mesh.normals, sign=sign)
+        return _with(mesh, normals=normals)
+    if smooth:
+        attributes = [a for a in (mesh.uvs, mesh.colors) if a is not None]
+        source, faces, normals = _crease_split(
+            mesh.positions, mesh.faces, crease_angle, attributes
+        )
+    else:
+        source = mesh.faces.reshape(-1)
+        faces = np.arange(source.shape[0], dtype=np.int64).reshape(-1, 3)
+        normals = np.repeat(face_normals(mesh.positions, mesh.faces), 3, axis=0)
+    return Mesh(
+        positions=mesh.positions[source],
+        faces=faces,
+        normals=sign * normals,
+        uvs=None if mesh.uvs is None else mesh.uvs[source],
+        colors=None if mesh.colors is None else mesh.colors[source],
+    )
+
+
+def compute_normals(
+    positions: np.ndarray, faces: np.ndarray, crease_angle_deg: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smooth vertex normals that keep edges sharper than the crease angle.
+
+    Vertices are welded by exact position first (an STL file is a soup of
+    unconnected triangles). At each face corner the normal is the
+    normalized sum of the area-weighted normals of the faces around that
+    point whose unit normal is within crease_angle_deg of this face's.
+    Returns (positions, faces, normals) with one vertex per distinct
+    (position, normal) pair: welded where smooth, split where a crease is.
+    """
+    source, new_faces, normals = _crease_split(positions, faces, crease_angle_deg)
+    return np.asarray(positions, dtype=np.float64)[source], new_faces, normals
+
+
+def face_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Unit normals normalize(cross(v1 - v0, v2 - v0)), (F, 3).
+
+    A zero-area face has no direction; it gets FALLBACK_NORMAL.
+    """
+    return _unit_rows(_area_normals(positions, faces))
+
+
+def repair_normals(
+    positions: np.ndarray, faces: np.ndarray, normals: np.ndarray, *, sign: float = 1.0
+) -> np.ndarray:
+    """The given normals as unit vectors; zero-length or NaN ones replaced.
+
+    A replaced normal is the area-weighted mean of the faces around that
+    vertex (times sign, so it points out of front faces), else
+    FALLBACK_NORMAL.
+    """
+    normals = np.asarray(normals, dtype=np.float64)
+    with np.errstate(invalid="ignore", over="ignore"):
+        length = np.linalg.norm(normals, axis=1)
+    usable = np.isfinite(length) & (length > 1e-30)
+    # Unit normals stay bit for bit what the file or primitive said.
+    rescale = usable & (np.abs(length - 1.0) > _UNIT_SLACK)
+    repaired = normals.copy()
+    repaired[rescale] = normals[rescale] / length[rescale, None]
+    if not np.all(usable):
+        computed = sign * _vertex_normals(positions, faces)
+        repaired[~usable] = computed[~usable]
+    return repaired
+
+
+# --- normals ------------------------------------------------------------------
+
+
+def _crease_split(positions, faces, crease_angle_deg, attributes=()):
+    """(source vertex per output vertex, output faces, output normals).
+
+    Output vertices are shared by corners that agree on position, normal
+    and every array in attributes (per input vertex: uvs, colors).
+    """
+    angle = float(crease_angle_deg)
+    if not (0.0 <= angle <= 180.0):
+        raise ValueError(f"crease_angle must be in 0..180 degrees, not {crease_angle_deg!r}")
+    positions = np.asarray(positions, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    if faces.shape[0] == 0:
+        return np.zeros(0, np.int64), faces.reshape(0, 3), np.zeros((0, 3))
+
+    corners = faces.reshape(-1)
+    point = _weld_rows(positions)
+    if attributes:
+        vertex_key = _weld_rows(np.hstack([positions, *attributes]))
+    else:
+        vertex_key = point
+    corner_point = point[corners]
+    order = np.argsort(corner_point, kind="stable")
+    starts = np.searchsorted(corner_point[order], np.arange(corner_point.max() + 2))
+
+    area = _area_normals(positions, faces)
+    length = np.linalg.norm(area, axis=1)
+    degenerate = ~(length > 0.0)  # NaN lengths too
+    unit = area / np.where(degenerate, 1.0, length)[:, None]
+    cos_crease = math.cos(math.radians(angle)) - _CREASE_SLACK
+
+    output_id, first_corner, normals = _crease_kernel(
+        corner_point, vertex_key[corners], order, starts, area, unit, degenerate, cos_crease,
+        np.array(FALLBACK_NORMAL),
+    )
+    return corners[first_corner], output_id.reshape(-1, 3), normals[first_corner]
+
+
+def _weld_rows(rows: np.ndarray) -> np.ndarray:
+    """An id per row, equal for exactly equal rows (-0.0 equal to 0.0).
+
+    A lexsort of the columns: several times faster than np.unique(axis=0).
+    """
+    rows = np.asarray(rows, dtype=np.float64) + 0.0
+    order = np.lexsort(rows.T[::-1])
+    ranked = rows[order]
+    changes = np.ones(rows.shape[0], dtype=bool)
+    changes[1:] = np.any(ranked[1:] != ranked[:-1], axis=1)
+    ids = np.empty(rows.shape[0], dtype=np.int64)
+    ids[order] = np.cumsum(changes) - 1
+    return ids
+
+
+@njit(cache=True)
+def _crease_kernel(
+    corner_point, corner_key, order, starts, area, unit, degenerate, cos_crease, fallback
+):
+    """Per face corner: the output vertex it maps to and its normal.
+
+    Also returns, per output vertex, the first corner that made it.
+
+    corner_point: the welded point of each corner; order and starts list
+    the corners around each point (CSR, ascending corner order). A corner
+    reuses an earlier corner's output vertex when both have the same
+    vertex key (position and attributes) and bit-identical normals (the sums run over the same
+    faces in the same order, so equal sets give equal bits).
+    """
+    n_corners = corner_point.shape[0]
+    normals = np.empty((n_corners, 3))
+    output_id = np.empty(n_corners, dtype=np.int64)
+    first_corner = np.empty(n_corners, dtype=np.int64)
+    next_id = 0
+    for corner in range(n_corners):
+        face = corner // 3
+        point = corner_point[corner]
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for k in range(starts[point], starts[point + 1]):
+            other = order[k] // 3
+            close = (
+                unit[other, 0] * unit[face, 0]
+                + unit[other, 1] * unit[face, 1]
+                + unit[other, 2] * unit[face, 2]
+            )
+            # A zero-area face has no direction to compare: it takes all its neighbors.
+            if degenerate[face] or close >= cos_crease:
+                sx += area[other, 0]
+                sy += area[other, 1]
+                sz += area[other, 2]
+        length = math.sqrt(sx * sx + sy * sy + sz * sz)
+        if length > 0.0:
+            normals[corner, 0] = sx / length
+            normals[corner, 1] = sy / length
+            normals[corner, 2] = sz / length
+        elif not degenerate[face]:
+            normals[corner, :] = unit[face, :]
+        else:
+            normals[corner, :] = fallback
+
+        output_id[corner] = -1
+        for k in range(starts[point], starts[point + 1]):
+            earlier = order[k]
+            if earlier >= corner:
+                break
+            if (
+                corner_key[earlier] == corner_key[corner]
+                and normals[earlier, 0] == normals[corner, 0]
+                and normals[earlier, 1] == normals[corner, 1]
+                and normals[earlier, 2] == normals[corner, 2]
+            ):
+                output_id[corner] = output_id[earlier]
+                break
+        if output_id[corner] < 0:
+            output_id[corner] = next_id
+            first_corner[next_id] = corner
+            next_id += 1
+    return output_id, first_corner[:next_id], normals
+
+
+def _area_normals(positions, faces) -> np.ndarray:
+    """cross(v1 - v0, v2 - v0) per face: twice the area, along the normal."""
+    p = np.asarray(positions, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+
+
+def _vertex_normals(positions, faces) -> np.ndarray:
+    """Area-weighted mean face normal per input vertex (no welding, no crease)."""
+    faces = np.asarray(faces, dtype=np.int64)
+    area = _area_normals(positions, faces)
+    total = np.zeros((np.asarray(positions).shape[0], 3))
+    for axis in range(3):
+        total[:, axis] = np.bincount(
+            faces.reshape(-1), weights=np.repeat(area[:, axis], 3), minlength=total.shape[0]
+        )
+    return _unit_rows(total)
+
+
+def _unit_rows(vectors: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(vectors, axis=1, keepdims=True)
+    usable = np.isfinite(length) & (length > 0.0)
+    return np.where(usable, vectors / np.where(usable, length, 1.0), np.array(FALLBACK_NORMAL))
+
+
+def _front_sign(front_face: str) -> float:
+    if front_face == "ccw":
+        return 1.0
+    if front_face == "cw":
+        return -1.0
+    raise ValueError(f'front_face must be "ccw" or "cw", not {front_face!r}')
+
+
+# --- files --------------------------------------------------------------------
+
+
+def _triangle_parts(loaded):
+    """(Trimesh, 4x4 transform) pairs of what trimesh.load returned."""
+    import trimesh
+
+    if isinstance(loaded, trimesh.Trimesh):
+        return [(loaded, np.eye(4))]
+    if isinstance(loaded, trimesh.Scene):
+        parts = []
+        for node in loaded.graph.nodes_geometry:
+            transform, geometry_name = loaded.graph[node]
+            geometry = loaded.geometry.get(geometry_name)
+            if isinstance(geometry, trimesh.Trimesh):
+                parts.append((geometry, np.asarray(transform, dtype=np.float64)))
+        return parts
+    return []  # point clouds, paths: nothing to shade
+
+
+def _part_arrays(geometry, transform: np.ndarray) -> dict:
+    """Positions, faces and the file's own vertex data of one part, placed.
+
+    Must run before anything asks trimesh for vertex_normals: it computes
+    them on request and caches them where loaded ones are kept.
+    """
+    had_normals = "vertex_normals" in geometry._cache
+    positions = np.asarray(geometry.vertices, dtype=np.float64)
+    faces = np.asarray(geometry.faces, dtype=np.int64).reshape(-1, 3)
+    n = positions.shape[0]
+
+    normals = None
+    if had_normals:
+        normals = np.asarray(geometry._cache["vertex_normals"], dtype=np.float64)
+        if normals.shape != (n, 3):
+            normals = None
+
+    linear, offset = transform[:3, :3], transform[:3, 3]
+    if not np.array_equal(transform, np.eye(4)):
+        positions = positions @ linear.T + offset
+        if normals is not None:
+            normals = normals @ np.linalg.inv(linear)  # rows times the inverse: the inverse transpose
+        if np.linalg.det(linear) < 0.0:
+            faces = faces[:, [1, 0, 2]]  # a mirroring placement turns front faces around
+    return {
+        "positions": positions,
+        "faces": faces,
+        "normals": normals,
+        "uvs": _file_uvs(geometry.visual, n),
+        "colors": _file_colors(geometry.visual, n),
+    }
+
+
+def _file_uvs(visual, n_vertices: int):
+    uv = getattr(visual, "uv", None) if getattr(visual, "kind", None) == "texture" else None
+    if uv is None:
+        return None
+    uv = np.asarray(uv, dtype=np.float64)
+    return uv if uv.shape == (n_vertices, 2) else None
+
+
+def _file_colors(visual, n_vertices: int):
+    if getattr(visual, "kind", None) != "vertex":
+        return None
+    colors = np.asarray(visual.vertex_colors)
+    if colors.ndim != 2 or colors.shape[0] != n_vertices or colors.shape[1] < 3:
+        return None
+    return colors[:, :3].astype(np.float64) / 255.0
+
+
+def _join_parts(parts: list[dict]) -> Mesh:
+    offsets = np.cumsum([0] + [part["positions"].shape[0] for part in parts[:-1]])
+
+    def every(key):
+        if any(part[key] is None for part in parts):
+            return None
+        return np.concatenate([part[key] for part in parts])
+
+    return Mesh(
+        positions=np.concatenate([part["positions"] for part in parts]),
+        faces=np.concatenate([part["faces"] + offset for part, offset in zip(parts, offsets)]),
+        normals=every("normals"),
+        uvs=every("uvs"),
+        colors=every("colors"),
+    )
+
+
+def _with(mesh: Mesh, **changes) -> Mesh:
+    fields = dict(
+        positions=mesh.positions, faces=mesh.faces, normals=mesh.normals,
+        uvs=mesh.uvs, colors=mesh.colors,
+    )
+    fields.update(changes)
+    return Mesh(**fields)
