@@ -173,6 +173,8 @@ def test_phong_renormalizes_the_interpolated_normal():
 
 def test_phong_shading_kernel_normalizes_any_length():
     from scanshade.shading.lighting import pack_lights, pack_material, shade_pixels
+    from scanshade.shading.plan import ALL_FEATURES, LOCAL_VIEWER, REFLECTION
+    from scanshade.shading.variants import call_variant
     from scanshade.scene.model import Light, Material
 
     lights = pack_lights([Light(position=(0.3, 0.4, 1.0, 0.0), space="eye")], np.eye(4))
@@ -183,8 +185,8 @@ def test_phong_shading_kernel_normalizes_any_length():
         attr[0, i, :3] = n * length
         attr[0, i, 3:] = [0.1, 0.2, -3.0]
     out = np.zeros((1, 3, 3))
-    shade_pixels(attr, np.zeros((1, 3), np.int32), np.zeros(1, np.int64), np.zeros(1, bool), np.zeros((1, 3)),
-                 mat, lights, np.array([0.2, 0.2, 0.2]), False, False, out)
+    call_variant(shade_pixels, 8, attr, np.zeros((1, 3), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
+                 np.zeros((1, 3)), mat, lights, np.array([0.2, 0.2, 0.2]), ALL_FEATURES & ~LOCAL_VIEWER & ~REFLECTION, out)
     np.testing.assert_allclose(out[0, 1], out[0, 0], atol=1e-6)
     np.testing.assert_allclose(out[0, 2], out[0, 0], atol=1e-6)
     assert out[0, 0, 0] > 0.5

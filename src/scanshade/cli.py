@@ -52,6 +52,18 @@ def _print_stats(stats, load_s: float, write_s: float) -> None:
                f"fragments {stats.fragments}")
 
 
+def _explain(scene, shading, specular, size) -> None:
+    from scanshade.pipeline import with_overrides
+    from scanshade.scene.load import load_scene
+    from scanshade.shading.plan import explain
+
+    try:
+        loaded = load_scene(scene if scene is not None else builtin_scene_path())
+    except SceneError as error:
+        _fail(str(error))
+    click.echo(explain(with_overrides(loaded, shading=shading, specular=specular, size=size)))
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="scanshade")
 def main():
@@ -65,13 +77,17 @@ def main():
 
 @main.command()
 @click.argument("scene", required=False, type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
               help="Output file: .png (8-bit RGB) or .npy (float32 array).")
 @click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading.")
 @click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular.")
 @click.option("--size", callback=_parse_size, metavar="WxH", help="Override width and height, e.g. 1920x1080.")
 @click.option("--stats", is_flag=True, help="Print where the time went and what was drawn.")
-def render(scene, output, shading, specular, size, stats):
+@click.option("--explain", is_flag=True,
+              help="Print the effect plan: what is computed per light and object, and which kernel variant runs.")
+@click.option("--turntable", type=click.IntRange(min=1), metavar="N",
+              help="N frames orbiting the camera about its target: OUTPUT is .gif (or .mp4).")
+def render(scene, output, shading, specular, size, stats, explain, turntable):
     """Render SCENE (a TOML file) to OUTPUT.
 
     Without SCENE, renders the built-in teapot program scene.
@@ -80,9 +96,22 @@ def render(scene, output, shading, specular, size, stats):
     Examples:
       scanshade render -o teapot.png
       scanshade render scenes/desk_lamp.toml -o lamp.png --shading phong --size 1280x960
+      scanshade render scenes/desk_lamp.toml --explain
     """
     from scanshade.output import FORMATS, encode, write_atomic
 
+    if output is None and not explain:
+        raise click.UsageError("Missing option '-o' / '--output' (or give --explain alone to print the plan).")
+    if explain:
+        _explain(scene, shading, specular, size)
+        if output is None:
+            return
+    if turntable is not None:
+        from scanshade.batch.turntable import turntable_command
+
+        turntable_command(scene if scene is not None else builtin_scene_path(), output, turntable,
+                          shading=shading, specular=specular, size=size, stats=stats)
+        return
     suffix = output.suffix.lower()
     if suffix not in FORMATS:
         _fail(f"{output}: unknown output format {suffix or '(none)'!r}: expected one of {', '.join(FORMATS)}")
@@ -112,6 +141,13 @@ def render(scene, output, shading, specular, size, stats):
 # Commands that live in their own modules (their heavy imports stay inside them).
 # Each module defines one click command; one line here registers it.
 # -- registered commands --
+from scanshade.bench.command import bench  # noqa: E402
+main.add_command(bench)
+from scanshade.batch.command import batch as _batch, materials as _materials, sweep as _sweep  # noqa: E402
+
+main.add_command(_materials)
+main.add_command(_sweep)
+main.add_command(_batch)
 
 
 if __name__ == "__main__":

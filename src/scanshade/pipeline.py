@@ -9,6 +9,7 @@ in image order (row 0 at the top), linear values in 0..1.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 
@@ -20,6 +21,8 @@ from scanshade.raster.edges import snap
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import lighting
 from scanshade.shading.lighting import light_vertices, shade_pixels
+from scanshade.shading.plan import make_plan
+from scanshade.shading.variants import call_variant
 
 LIT_MODES = ("flat", "gouraud", "phong")
 LINE_MODES = ("wireframe", "hidden-line")
@@ -63,14 +66,38 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 def object_mesh(obj, index, scene):
     """The object's mesh as the pipeline draws it: normals present, smooth or faceted."""
+    stamp = _file_stamp(obj.mesh.path) if obj.mesh.path is not None else None
+    return _prepared_mesh(obj.mesh, stamp, obj.smooth, obj.crease_angle, obj.front_face, scene.source, index)
+
+
+def _file_stamp(path):
+    try:
+        info = path.stat()
+        return info.st_mtime_ns, info.st_size
+    except OSError:
+        return None   # the loader reports the unreadable file
+
+
+@functools.lru_cache(maxsize=32)
+def _prepared_mesh(source, stamp, smooth, crease_angle, front_face, scene_file, index):
+    """Built once per distinct mesh and options: frames of one scene (a bench, a turntable) share it.
+
+    A mesh file's modification time and size are part of the key, so an
+    edited file is read again.
+    The arrays are made read-only, since every caller shares them.
+    """
     from scanshade.geometry.meshes import load_mesh_file, prepare_mesh
     from scanshade.geometry.primitives import make_primitive
 
-    if obj.mesh.primitive is not None:
-        mesh = make_primitive(obj.mesh.primitive, **dict(obj.mesh.params))
+    if source.primitive is not None:
+        mesh = make_primitive(source.primitive, **dict(source.params))
     else:
-        mesh = load_mesh_file(obj.mesh.path, source=scene.source, table=f"object.{index}")
-    return prepare_mesh(mesh, smooth=obj.smooth, crease_angle=obj.crease_angle, front_face=obj.front_face)
+        mesh = load_mesh_file(source.path, source=scene_file, table=f"object.{index}")
+    mesh = prepare_mesh(mesh, smooth=smooth, crease_angle=crease_angle, front_face=front_face)
+    for array in (mesh.positions, mesh.faces, mesh.normals, mesh.uvs, mesh.colors):
+        if array is not None:
+            array.flags.writeable = False
+    return mesh
 
 
 def _front_faces(clip: np.ndarray, faces: np.ndarray, clockwise: bool) -> np.ndarray:
@@ -104,17 +131,16 @@ def _object_part(obj, index, scene, view, proj) -> _Part:
 class _Frame:
     """The per-frame constants the shading of every part needs."""
 
-    def __init__(self, scene, view):
+    def __init__(self, scene, view, features=None):
         self.scene = scene
         self.lights = lighting.pack_lights(scene.lights, view)
         self.ambient = np.asarray(scene.light_model.ambient, dtype=np.float64)
-        self.local_viewer = bool(scene.light_model.local_viewer)
-        self.phong_specular = scene.render.specular == "phong"
+        self.features = features if features is not None else make_plan(scene).features
 
     def light(self, normals, points, material, colors):
         out = np.empty((len(normals), 3))
-        light_vertices(np.ascontiguousarray(normals), np.ascontiguousarray(points), material, colors,
-                       self.lights, self.ambient, self.local_viewer, self.phong_specular, out)
+        call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material,
+                     colors, self.lights, self.ambient, self.features, out)
         return out
 
 
@@ -226,9 +252,9 @@ def _resolve(mode, parts, frame, attr_buf, id_buf, face_colors, stats):
         materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
         face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
         out = np.zeros((r.height, r.width, 3))
-        shade_pixels(attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
+        call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
                      np.vstack([p.face_normals for p in parts]), materials, frame.lights, frame.ambient,
-                     frame.local_viewer, frame.phong_specular, out)
+                     frame.features, out)
         color[covered] = out[covered]
     else:
         color[covered] = face_colors[id_buf[covered]]
@@ -236,8 +262,12 @@ def _resolve(mode, parts, frame, attr_buf, id_buf, face_colors, stats):
     return color
 
 
-def render_frame(scene, stats: RenderStats | None = None) -> np.ndarray:
-    """Render a loaded scene; returns (height, width, 3) float32, row 0 at the top."""
+def render_frame(scene, stats: RenderStats | None = None, features: int | None = None) -> np.ndarray:
+    """Render a loaded scene; returns (height, width, 3) float32, row 0 at the top.
+
+    features: the lighting kernels' variant; None is the scene's own plan
+    (shading/plan.py), plan.ALL_FEATURES the general path.
+    """
     stats = stats if stats is not None else RenderStats()
     r = scene.render
     t = time.perf_counter()
@@ -254,7 +284,7 @@ def render_frame(scene, stats: RenderStats | None = None) -> np.ndarray:
         color = _lines(parts, scene, stats, depth)
         stats.add("raster", t)
     else:
-        frame = _Frame(scene, view)
+        frame = _Frame(scene, view, features)
         face_colors = None
         if mode == "gouraud":
             items = [_gouraud(p, frame) for p in parts]
@@ -282,11 +312,12 @@ def with_overrides(scene, *, shading=None, specular=None, size=None):
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **changes)) if changes else scene
 
 
-def render(scene, *, shading=None, specular=None, size=None, stats: RenderStats | None = None) -> np.ndarray:
+def render(scene, *, shading=None, specular=None, size=None, stats: RenderStats | None = None,
+           features: int | None = None) -> np.ndarray:
     """Render a scene (from :func:`scanshade.load_scene`) to a (height, width, 3) float32 array.
 
     ``shading``, ``specular`` and ``size=(width, height)`` override the
     scene's [render] keys. Pass a :class:`RenderStats` to learn where the
     time went.
     """
-    return render_frame(with_overrides(scene, shading=shading, specular=specular, size=size), stats)
+    return render_frame(with_overrides(scene, shading=shading, specular=specular, size=size), stats, features)

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from scanshade.scene.model import Light, Material
+from scanshade.shading import plan
+from scanshade.shading.variants import call_variant
 from scanshade.shading.lighting import light_vertices, pack_lights, pack_material
 
 
@@ -44,9 +46,11 @@ def reference_color(n, p, mat, lights, view, global_ambient, local_viewer, phong
 
 
 def kernel_colors(normals, points, mat, lights, view, global_ambient, local_viewer, phong_specular):
+    """The general variant (every term compiled in), with the two switches as plan bits."""
+    features = plan.ALL_FEATURES & ~(0 if local_viewer else plan.LOCAL_VIEWER) & ~(0 if phong_specular else plan.REFLECTION)
     out = np.empty((len(normals), 3))
-    light_vertices(normals, points, pack_material(mat), np.zeros((0, 3)), pack_lights(lights, view),
-                   np.array(global_ambient, float), local_viewer, phong_specular, out)
+    call_variant(light_vertices, 6, normals, points, pack_material(mat), np.zeros((0, 3)), pack_lights(lights, view),
+                 np.array(global_ambient, float), features, out)
     return out
 
 

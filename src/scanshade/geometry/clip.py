@@ -187,7 +187,9 @@ def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: i
     """
     planes = clip_planes(width, height)
     pos = np.ascontiguousarray(pos, dtype=np.float64)
-    attr = np.ascontiguousarray(attr, dtype=np.float64).reshape(pos.shape[0], -1)
+    attr = np.ascontiguousarray(attr, dtype=np.float64)
+    # reshape(0, -1) is ambiguous to NumPy: with no vertices keep the channel count given.
+    attr = attr.reshape(pos.shape[0], -1) if len(pos) else attr.reshape(0, attr.shape[-1] if attr.ndim == 2 else 0)
     tris = np.ascontiguousarray(tris, dtype=np.int64).reshape(-1, 3)
     n = tris.shape[0]
     kind = np.zeros(n, np.int64)

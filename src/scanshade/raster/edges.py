@@ -22,7 +22,9 @@ on a top edge out (the contract's rule; Mesa's llvmpipe's).
 
 Magnitudes: clipping keeps |window coordinates| below 2^19 px + the
 viewport, i.e. |x|, |y| < 2^28 in 1/256 px, so |dx|, |dy| < 2^29, and every
-product in N stays below 2^59: int64 never overflows.
+product in N stays below 2^59: int64 never overflows. The same holds for
+the edge functions dx (Yc - ya) - dy (Xc - xa) of a pixel center inside the
+triangle, with which raster/scanline.py anchors each row's values.
 """
 
 from __future__ import annotations

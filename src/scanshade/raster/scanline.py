@@ -1,4 +1,4 @@
-"""The scanline walk: bands of rows, active edges, spans, incremental stepping.
+"""The scanline walk: bands of rows, active edges, spans, anchored incremental stepping.
 
 Every triangle is set up from its snapped vertices (raster/edges.py): its
 edge table is the major edge eMaj (vMin -> vMax) and the two minor edges
@@ -6,21 +6,35 @@ eBot (vMin -> vMid) and eTop (vMid -> vMax). Each scanline's span runs from
 the left edge's first pixel to the right edge's, both stepped exactly in
 integers. Every interpolated quantity (depth, 1/w, and K attributes) is a
 plane over the window, ``c(x, y) = c0 + (x - x0) dcdx + (y - y0) dcdy``,
-and is stepped
+and is evaluated
 
-    along the left edge:  C(y + 1) = C(y) + dcdy + (x_left(y + 1) - x_left(y)) dcdx
-    across the span:      c(x0 + k) = C(y) + k dcdx        (the closed form of c(x+1) = c(x) + dcdx)
+    at the left edge:   C(y) = (E0 c0 + E1 c1 + E2 c2) / det     (anchored afresh on every row)
+    across the span:    c(x0 + k) = C(y) + k dcdx                (the closed form of c(x+1) = c(x) + dcdx)
 
-Precision: the screen is split into bands of BAND rows, and a triangle's
-values are anchored afresh from the plane equation at its first row in
-each band, so no value is ever stepped more than BAND rows along an edge
-(and across at most one span). In float64 each step adds at most one
-rounding of the stepped magnitude, so the error at any pixel is below
-(BAND + 1) * 2^-52 * (|c| + |k dcdx| + |dcdy|): about 1e-14 of the value range
-for spans of 16384 px, whatever the image size. Attribute values are finally
-clamped to the range of the triangle's vertex values, since a pixel center
-inside the triangle is a convex combination of them: rounding can never
-overshoot.
+with E0, E1, E2 the edge functions of the span's first pixel center over
+the snapped triangle: exact integers (raster/edges.py bounds them below
+2^59) whose sum is det, twice the triangle's area in 1/256 px units.
+
+Precision (u = 2^-53, the unit roundoff of float64; r the range of a
+channel's vertex values): nothing is carried from one row to the next, so
+no error accumulates along an edge, however tall. The anchor is a convex
+combination whose weights E_i / det are exact up to three roundings:
+|C - c| <= 6u max|c_i|. Across the span, the rounding of dcdx is below
+5u (|d1| |e2y| + |d2| |e1y|) / |det| <= 10u r h / |det| (d the value
+differences, e the edge vectors, h the triangle's height), while a row's
+span is a chord of the triangle, at most |det| / h long: k times the error
+of dcdx stays below 10u r, however long the span. A sliver's huge dcdx
+comes with a proportionally short span, and no large coordinate ever
+multiplies a large gradient. In all, a stepped value errs by less than
+12u (max|c_i| + r), about 1.3e-15 of the values, for spans of 16384 px or
+edges of 16384 rows alike (tests/robust/test_drift.py measures below
+3e-15 of r in float64 buffers). The buffers are float32, whose own
+rounding, 2^-24 of the magnitude, is then the larger term. In perspective
+c/w and 1/w each carry that error and their quotient about
+60u max|c_i| w_max / w_min. Finally every channel, depth and 1/w too, is
+clamped to its range over the three vertices, since a pixel center inside
+the triangle is a convex combination of them: rounding can never
+overshoot, and 1/w stays positive.
 
 Perspective: with `perspective` the attributes are stepped as c/w with 1/w
 beside them and divided per pixel (OpenGL's result); otherwise they are
@@ -40,7 +54,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from scanshade.raster.edges import edge_start, edge_step, first_row, row_range, sort_by_y, SUBPIXEL
+from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 
 BAND = 16
 _Z, _IW, _A = 0, 1, 2   # channel layout of the stepped quantities: depth, 1/w, attributes...
@@ -91,7 +105,11 @@ def _plane(xs, ys, v0, v1, v2, vals, gx, gy):
 
 @njit(cache=True)
 def _load_channels(zs, iws, attrs, verts, perspective, vals, lo, hi):
-    """Per-vertex channel values: z, 1/w, then attributes (times 1/w in perspective)."""
+    """Per-vertex channel values: z, 1/w, then attributes (times 1/w in perspective).
+
+    lo and hi get every channel's range over the three vertices, as the
+    pixel sees it: depth, 1/w, then the attributes themselves (not times 1/w).
+    """
     k_attr = attrs.shape[1]
     for i in range(3):
         v = verts[i]
@@ -99,27 +117,54 @@ def _load_channels(zs, iws, attrs, verts, perspective, vals, lo, hi):
         vals[i, _IW] = iws[v] if perspective else 1.0
         for c in range(k_attr):
             vals[i, _A + c] = attrs[v, c] * vals[i, _IW]
+    for c in range(_A):
+        lo[c] = min(vals[0, c], vals[1, c], vals[2, c])
+        hi[c] = max(vals[0, c], vals[1, c], vals[2, c])
     for c in range(k_attr):
-        lo[c] = min(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
-        hi[c] = max(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
+        lo[_A + c] = min(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
+        hi[_A + c] = max(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
+
+
+@njit(cache=True, inline="always")
+def _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, row):
+    """The channels at the center of pixel (qx, y): a convex combination of the vertices' values.
+
+    Its weights are the center's edge functions over the snapped triangle,
+    exact integers (below 2^59, raster/edges.py) whose sum is det, so the
+    weights are exact up to one rounding each and nothing is carried over
+    from another row or another pixel.
+    """
+    cx = qx * SUBPIXEL + HALF
+    cy = y * SUBPIXEL + HALF
+    w0 = (xs[v2] - xs[v1]) * (cy - ys[v1]) - (ys[v2] - ys[v1]) * (cx - xs[v1])
+    w1 = (xs[v0] - xs[v2]) * (cy - ys[v2]) - (ys[v0] - ys[v2]) * (cx - xs[v2])
+    w2 = det - w0 - w1
+    l0, l1, l2 = w0 / det, w1 / det, w2 / det
+    for c in range(vals.shape[1]):
+        row[c] = l0 * vals[0, c] + l1 * vals[1, c] + l2 * vals[2, c]
 
 
 @njit(cache=True)
 def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
           depth, attr_buf, id_buf):
-    """Pixels [x_begin, x_end) of row y; `row` holds the channels at pixel x_first."""
+    """Pixels [x_begin, x_end) of row y; `row` holds the channels at pixel x_first.
+
+    Every channel is clamped to its range over the vertices (lo, hi): a
+    center inside the triangle is a convex combination of them, so the
+    clamp only ever removes rounding, and 1/w stays positive.
+    """
     k_attr = attr_buf.shape[2]
     written = 0
     for x in range(x_begin, x_end):
         k = x - x_first
-        z = np.float32(row[_Z] + k * gx[_Z] + z_offset)
+        z = np.float32(min(max(row[_Z] + k * gx[_Z], lo[_Z]), hi[_Z]) + z_offset)
         if z < depth[y, x]:
             depth[y, x] = z
             id_buf[y, x] = tri_id
-            scale = 1.0 / (row[_IW] + k * gx[_IW]) if perspective else 1.0
+            scale = 1.0 / min(max(row[_IW] + k * gx[_IW], lo[_IW]), hi[_IW]) if perspective else 1.0
             for c in range(k_attr):
                 value = (row[_A + c] + k * gx[_A + c]) * scale
-                attr_buf[y, x, c] = min(max(value, lo[c]), hi[c])
+                attr_buf[y, x, c] = min(max(value, lo[_A + c]), hi[_A + c])
             written += 1
     return written
 
@@ -141,8 +186,9 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
     z_offset = 0.0
     if offset_factor != 0.0:
         z_offset = offset_factor * (max(abs(gx[_Z]), abs(gy[_Z])) + _POLYGON_OFFSET_UNITS)
+    det = (xs[v1] - xs[v0]) * (ys[v2] - ys[v0]) - (xs[v2] - xs[v0]) * (ys[v1] - ys[v0])
     # The mid vertex right of eMaj (pointing up) puts eMaj on the left.
-    major_left = ((xs[v2] - xs[v0]) * (ys[v1] - ys[v0]) - (ys[v2] - ys[v0]) * (xs[v1] - xs[v0])) < 0
+    major_left = det > 0
     r_mid = first_row(ys[v1])
     maj = edge_start(xs[v0], ys[v0], xs[v2], ys[v2], r_begin)
     q_maj, e_maj = maj[0], maj[1]
@@ -159,20 +205,12 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
         q_mnr, e_mnr = mnr[0], mnr[1]
         while y < stop:
             ql, qr = (q_maj, q_mnr) if major_left else (q_mnr, q_maj)
-            if y == r_begin or (part == 1 and y == r_mid):
-                # (Re-)anchor: the channels at the left edge's first pixel center, exactly.
-                px = ql + 0.5 - xs[v0] / SUBPIXEL
-                py = y + 0.5 - ys[v0] / SUBPIXEL
-                for c in range(vals.shape[1]):
-                    row[c] = vals[0, c] + px * gx[c] + py * gy[c]
             if ql < qr:
+                _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
                 written += _span(y, ql, max(ql, 0), min(qr, width), row, gx, z_offset, perspective,
                                  lo, hi, ids[t], depth, attr_buf, id_buf)
             q_maj, e_maj = edge_step(q_maj, e_maj, maj[2], maj[3], maj[4])
             q_mnr, e_mnr = edge_step(q_mnr, e_mnr, mnr[2], mnr[3], mnr[4])
-            ql_next = q_maj if major_left else q_mnr
-            for c in range(vals.shape[1]):
-                row[c] += gy[c] + (ql_next - ql) * gx[c]
             y += 1
     return written
 
@@ -190,8 +228,8 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
         gx = np.empty(n_chan)
         gy = np.empty(n_chan)
         row = np.empty(n_chan)
-        lo = np.empty(max(attrs.shape[1], 1))
-        hi = np.empty(max(attrs.shape[1], 1))
+        lo = np.empty(n_chan)
+        hi = np.empty(n_chan)
         y0 = b * BAND
         y1 = min(y0 + BAND, height)
         for j in range(band_start[b], band_start[b + 1]):
@@ -212,7 +250,9 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     passed in to draw over what is there; missing ones start cleared.
     Returns (depth, attr_buf, id_buf, fragments).
     """
-    attrs = np.ascontiguousarray(attrs, dtype=np.float64).reshape(len(xs), -1)
+    attrs = np.ascontiguousarray(attrs, dtype=np.float64)
+    # reshape(0, -1) is ambiguous to NumPy: with no vertices keep the channel count given.
+    attrs = attrs.reshape(len(xs), -1) if len(xs) else attrs.reshape(0, attrs.shape[-1] if attrs.ndim == 2 else 0)
     if depth is None:
         depth = np.ones((height, width), np.float32)
     if attr_buf is None:

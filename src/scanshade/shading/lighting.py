@@ -20,12 +20,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
+
+from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT_AMBIENT, LOCAL_LIGHTS,
+                                    LOCAL_VIEWER, REFLECTION, SPECULAR, SPOT)
 
 # Packed light row
 L_POS, L_AMB, L_DIF, L_SPE, L_DIR = 0, 4, 7, 10, 13
-L_COS_CUTOFF, L_SPOT_EXP, L_ATT, L_IS_SPOT = 16, 17, 18, 21
-LIGHT_WIDTH = 22
+L_COS_CUTOFF, L_SPOT_EXP, L_ATT, L_IS_SPOT, L_IS_ATTEN, L_HAS_SPEC = 16, 17, 18, 21, 22, 23
+LIGHT_WIDTH = 24
 # Packed material row
 M_AMB, M_DIF, M_SPE, M_EMI, M_SHINE, M_ALPHA = 0, 3, 6, 9, 12, 13
 MATERIAL_WIDTH = 14
@@ -62,44 +65,47 @@ def pack_lights(lights, view: np.ndarray) -> np.ndarray:
         rows[i, L_SPOT_EXP] = light.spot_exponent
         rows[i, L_ATT:L_ATT + 3] = light.attenuation
         rows[i, L_IS_SPOT] = 0.0 if light.spot_cutoff == 180.0 else 1.0
+        rows[i, L_IS_ATTEN] = 1.0 if pos[3] != 0.0 and tuple(light.attenuation) != (1.0, 0.0, 0.0) else 0.0
+        rows[i, L_HAS_SPEC] = 1.0 if any(c != 0.0 for c in light.specular) else 0.0
     return rows
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _clamp01(x):
     return min(max(x, 0.0), 1.0)
 
 
-@njit(cache=True, error_model="numpy")
-def _to_light(light, px, py, pz):
+@njit(cache=True, error_model="numpy", inline="always")
+def _to_light(light, px, py, pz, features):
     """(s, attenuation, spot) of one light at eye-space point p."""
-    if light[L_POS + 3] == 0.0:
-        sx, sy, sz = light[L_POS], light[L_POS + 1], light[L_POS + 2]
-        atten = 1.0
-    else:
+    atten = 1.0
+    if (features & LOCAL_LIGHTS) != 0 and light[L_POS + 3] != 0.0:
         dx, dy, dz = light[L_POS] - px, light[L_POS + 1] - py, light[L_POS + 2] - pz
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         if dist > 0.0:
             sx, sy, sz = dx / dist, dy / dist, dz / dist
         else:
             sx, sy, sz = 0.0, 0.0, 0.0
-        denom = light[L_ATT] + light[L_ATT + 1] * dist + light[L_ATT + 2] * dist * dist
-        atten = 1.0 / denom if denom > 0.0 else np.inf
+        if (features & ATTENUATION) != 0 and light[L_IS_ATTEN] != 0.0:
+            denom = light[L_ATT] + light[L_ATT + 1] * dist + light[L_ATT + 2] * dist * dist
+            atten = 1.0 / denom if denom > 0.0 else np.inf
+    else:   # directional: s was normalized once, when the light was packed
+        sx, sy, sz = light[L_POS], light[L_POS + 1], light[L_POS + 2]
     spot = 1.0
-    if light[L_IS_SPOT] != 0.0:
+    if (features & SPOT) != 0 and light[L_IS_SPOT] != 0.0:
         cos_angle = -(sx * light[L_DIR] + sy * light[L_DIR + 1] + sz * light[L_DIR + 2])
         if cos_angle >= light[L_COS_CUTOFF]:
-            spot = max(cos_angle, 0.0) ** light[L_SPOT_EXP]
+            spot = max(cos_angle, 0.0) ** light[L_SPOT_EXP] if light[L_SPOT_EXP] != 0.0 else 1.0
         else:
             spot = 0.0
     return sx, sy, sz, atten, spot
 
 
-@njit(cache=True, error_model="numpy")
-def _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, shininess, phong_specular):
+@njit(cache=True, error_model="numpy", inline="always")
+def _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, shininess, features):
     if not n_dot_s > 0.0:
         return 0.0
-    if phong_specular:
+    if (features & REFLECTION) != 0:
         rx, ry, rz = 2.0 * n_dot_s * nx - sx, 2.0 * n_dot_s * ny - sy, 2.0 * n_dot_s * nz - sz
         cosine = rx * vx + ry * vy + rz * vz
     else:
@@ -109,32 +115,50 @@ def _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, shininess, pho
     return max(cosine, 0.0) ** shininess
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
-                lights, global_ambient, local_viewer, phong_specular):
+                lights, global_ambient, features):
     """The clamped color at one point: unit normal n, eye-space position p.
 
     The material's ambient and diffuse are passed apart (amb_*, dif_*) so
     that vertex colors can stand in for them (GL_COLOR_MATERIAL).
+    `features` (shading/plan.py) is a compile-time constant: the terms
+    whose bits are clear are not in the compiled code.
     """
-    r = mat[M_EMI] + global_ambient[0] * amb_r
-    g = mat[M_EMI + 1] + global_ambient[1] * amb_g
-    b = mat[M_EMI + 2] + global_ambient[2] * amb_b
-    if local_viewer:
+    r, g, b = 0.0, 0.0, 0.0
+    if (features & EMISSION) != 0:
+        r, g, b = mat[M_EMI], mat[M_EMI + 1], mat[M_EMI + 2]
+    if (features & GLOBAL_AMBIENT) != 0:
+        r += global_ambient[0] * amb_r
+        g += global_ambient[1] * amb_g
+        b += global_ambient[2] * amb_b
+    vx, vy, vz = 0.0, 0.0, 1.0
+    if (features & LOCAL_VIEWER) != 0:
         length = math.sqrt(px * px + py * py + pz * pz)
-        vx, vy, vz = (-px / length, -py / length, -pz / length) if length > 0.0 else (0.0, 0.0, 1.0)
-    else:
-        vx, vy, vz = 0.0, 0.0, 1.0
+        if length > 0.0:
+            vx, vy, vz = -px / length, -py / length, -pz / length
     for i in range(lights.shape[0]):
         light = lights[i]
-        sx, sy, sz, atten, spot = _to_light(light, px, py, pz)
+        sx, sy, sz, atten, spot = _to_light(light, px, py, pz, features)
         n_dot_s = nx * sx + ny * sy + nz * sz
         lambert = max(n_dot_s, 0.0)
-        spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE], phong_specular)
-        tr = light[L_AMB] * amb_r + light[L_DIF] * dif_r * lambert + light[L_SPE] * mat[M_SPE] * spec
-        tg = light[L_AMB + 1] * amb_g + light[L_DIF + 1] * dif_g * lambert + light[L_SPE + 1] * mat[M_SPE + 1] * spec
-        tb = light[L_AMB + 2] * amb_b + light[L_DIF + 2] * dif_b * lambert + light[L_SPE + 2] * mat[M_SPE + 2] * spec
-        if spot != 0.0:   # a product with 0 is 0, even when the attenuation is infinite
+        tr = light[L_DIF] * dif_r * lambert
+        tg = light[L_DIF + 1] * dif_g * lambert
+        tb = light[L_DIF + 2] * dif_b * lambert
+        if (features & LIGHT_AMBIENT) != 0:
+            tr += light[L_AMB] * amb_r
+            tg += light[L_AMB + 1] * amb_g
+            tb += light[L_AMB + 2] * amb_b
+        if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
+            spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE], features)
+            tr += light[L_SPE] * mat[M_SPE] * spec
+            tg += light[L_SPE + 1] * mat[M_SPE + 1] * spec
+            tb += light[L_SPE + 2] * mat[M_SPE + 2] * spec
+        if (features & (SPOT | ATTENUATION)) == 0:
+            r += tr
+            g += tg
+            b += tb
+        elif spot != 0.0:   # a product with 0 is 0, even when the attenuation is infinite
             factor = atten * spot
             r += factor * tr if tr != 0.0 else 0.0
             g += factor * tg if tg != 0.0 else 0.0
@@ -143,13 +167,14 @@ def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, 
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambient,
-                   local_viewer, phong_specular, out):
+def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambient, features, out):
     """out[v] = the clamped color at every vertex (Gouraud's and flat's input).
 
     vertex_colors: (V, 3) colors replacing the material's ambient and
-    diffuse, or a (0, 3) array for the material's own.
+    diffuse, or a (0, 3) array for the material's own. `features` is the
+    plan's bits (shading/plan.py), compiled in as a constant.
     """
+    literally(features)
     use_colors = vertex_colors.shape[0] > 0
     for v in prange(normals.shape[0]):
         if use_colors:
@@ -161,12 +186,12 @@ def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambien
         out[v, 0], out[v, 1], out[v, 2] = light_point(
             normals[v, 0], normals[v, 1], normals[v, 2],
             positions[v, 0], positions[v, 1], positions[v, 2],
-            mat, ar, ag, ab, dr, dg, db, lights, global_ambient, local_viewer, phong_specular)
+            mat, ar, ag, ab, dr, dg, db, lights, global_ambient, features)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
-                 global_ambient, local_viewer, phong_specular, out):
+                 global_ambient, features, out):
     """Phong shading: light every covered pixel from its interpolated normal and position.
 
     attr_buf[y, x] holds (n, p) or (n, p, vertex color); the normal is
@@ -174,6 +199,7 @@ def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materi
     falls back to the face's own normal. Back faces (face_back) are lit with
     their material and the normal negated, as two-sided lighting says.
     """
+    literally(features)
     use_colors = attr_buf.shape[2] >= 9
     for y in prange(id_buf.shape[0]):
         for x in range(id_buf.shape[1]):
@@ -197,4 +223,4 @@ def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materi
                 dr, dg, db = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
             out[y, x, 0], out[y, x, 1], out[y, x, 2] = light_point(
                 nx, ny, nz, attr_buf[y, x, 3], attr_buf[y, x, 4], attr_buf[y, x, 5],
-                mat, ar, ag, ab, dr, dg, db, lights, global_ambient, local_viewer, phong_specular)
+                mat, ar, ag, ab, dr, dg, db, lights, global_ambient, features)

@@ -1,0 +1,218 @@
+"""The batch commands: `scanshade materials`, `scanshade sweep`, `scanshade batch`.
+
+They share one way of working: build the job list (a mistake that makes
+the whole run meaningless, such as a bad sweep key, stops here with exit
+status 2 before anything renders), render what is not up to date with a
+progress bar, report each failed image with its reason, then a summary.
+Exit status 0 when every image is there, 1 when any failed.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from scanshade.errors import SceneError
+
+from .jobs import Batch, BatchError, Job, Summary, cpu_count
+
+# The render command's choices (kept here so that this module never imports the CLI's).
+SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
+
+
+def _fail(message: str) -> None:
+    click.echo(f"scanshade: error: {message}", err=True)
+    sys.exit(2)
+
+
+def _parse_size(ctx, param, value):
+    if value is None:
+        return None
+    try:
+        w, h = (int(v) for v in value.lower().split("x"))
+    except ValueError:
+        raise click.BadParameter(f"expected WIDTHxHEIGHT such as 256x256, got {value!r}")
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise click.BadParameter(f"width and height must be 1..16384, got {value!r}")
+    return w, h
+
+
+def _common(command):
+    """The options every batch command has, in the order --help lists them."""
+    options = [
+        click.option("-o", "--output", "out_dir", required=True,
+                     type=click.Path(file_okay=False, path_type=Path),
+                     help="Output folder (made if missing)."),
+        click.option("--size", callback=_parse_size, metavar="WxH", help="Image size, e.g. 256x256."),
+        click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading."),
+        click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular."),
+        click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
+                     help=f"Worker processes (default: one per core, here {cpu_count()})."),
+        click.option("--force", is_flag=True, help="Render every image, even those up to date."),
+        click.option("--scheduler", metavar="tcp://HOST:PORT",
+                     help="Render on this Dask distributed cluster (needs scanshade[cluster])."),
+    ]
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
+def _output_folder(out_dir: Path) -> Path:
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        _fail(f"{out_dir}: cannot make the output folder: {error.strerror or error}")
+    return out_dir
+
+
+def _progress_bar(total: int):
+    return click.progressbar(length=total, label="rendering", file=sys.stderr, show_pos=True,
+                             show_eta=True, item_show_func=lambda name: name)
+
+
+def _run(batch: Batch, jobs: int | None, scheduler: str | None) -> Summary:
+    try:
+        if not batch.todo or not sys.stderr.isatty():   # a bar in a log file is noise
+            return batch.run(workers=jobs, scheduler=scheduler)
+        with _progress_bar(len(batch.todo)) as bar:
+            def advance(job: Job, ok: bool) -> None:
+                bar.update(1, job.output.name)
+            return batch.run(workers=jobs, scheduler=scheduler, progress=advance)
+    except BatchError as error:
+        _fail(str(error))
+    except KeyboardInterrupt:
+        click.echo("scanshade: interrupted; finished images are kept, a rerun goes on from there", err=True)
+        sys.exit(130)
+
+
+def _report(summary: Summary) -> None:
+    for job, reason in summary.failed:
+        where = "" if reason.startswith(job.name) else f"{job.name}: "
+        click.echo(f"scanshade: failed: {where}{reason}", err=True)
+    engine = f" ({summary.engine})" if summary.engine else ""
+    click.echo(f"{len(summary.done)} done, {len(summary.skipped)} skipped, {len(summary.failed)} failed "
+               f"in {summary.seconds:.1f} s{engine}")
+
+
+def _finish(summary: Summary) -> None:
+    sys.exit(1 if summary.failed else 0)
+
+
+def _sheet(path: Path, batch: Batch, force: bool, **layout) -> None:
+    from .sheet import save_sheet
+
+    try:
+        if save_sheet(path, batch, force=force, **layout):
+            click.echo(f"wrote {path}")
+    except OSError as error:
+        _fail(f"{path}: cannot write the contact sheet: {error.strerror or error}")
+
+
+@click.command()
+@_common
+@click.option("--materials", "extra", type=click.Path(dir_okay=False, path_type=Path),
+              help="A TOML file of [material.NAME] tables to show after the presets.")
+def materials(out_dir, size, shading, specular, jobs, force, scheduler, extra):
+    """Render every material of the table on a sphere, and a labeled contact sheet.
+
+    One PNG per material (NAME.png), in the table's order, then any user
+    materials; contact_sheet.png shows them all with their names. Defaults:
+    --size 256x256 --shading phong.
+
+    \b
+    Example:
+      scanshade materials -o materials/ --materials my_materials.toml
+    """
+    from .materials import SHEET_NAME, material_jobs
+    from .sheet import columns_for
+
+    try:
+        job_list = material_jobs(out_dir, extra=extra, size=size or (256, 256),
+                                 shading=shading or "phong", specular=specular)
+    except SceneError as error:
+        _fail(str(error))
+    _output_folder(out_dir)
+    batch = Batch(job_list, force=force)
+    summary = _run(batch, jobs, scheduler)
+    _sheet(out_dir / SHEET_NAME, batch, force, columns=columns_for(len(job_list)),
+           labels=[job.name for job in job_list])
+    _report(summary)
+    _finish(summary)
+
+
+@click.command()
+@click.argument("sweep_file", metavar="SWEEP.toml", type=click.Path(dir_okay=False, path_type=Path))
+@_common
+def sweep(sweep_file, out_dir, size, shading, specular, jobs, force, scheduler):
+    """Render a base scene at every point of a parameter grid, and a contact sheet.
+
+    SWEEP.toml names a base scene ([base] scene = "file.toml", or an inline
+    [scene]) and a [sweep] table of dotted scene keys, each with a list of
+    values: "object.0.material.shininess" = [1, 8, 32, 128]. The first key
+    runs along the sheet's columns, the second down its rows.
+
+    \b
+    Example:
+      scanshade sweep scenes/sweeps/sweep_specular.toml -o specular/
+    """
+    from .sweep import SHEET_NAME, load_sweep, sheet_labels, sweep_jobs
+
+    try:
+        plan = load_sweep(sweep_file)
+    except SceneError as error:
+        _fail(str(error))
+    job_list = sweep_jobs(plan, out_dir, shading=shading, specular=specular, size=size)
+    _output_folder(out_dir)
+    batch = Batch(job_list, force=force)
+    summary = _run(batch, jobs, scheduler)
+    _sheet(out_dir / SHEET_NAME, batch, force, **sheet_labels(plan))
+    _report(summary)
+    _finish(summary)
+
+
+def scene_jobs(scenes, out_dir: Path, *, shading=None, specular=None, size=None) -> list[Job]:
+    """One job per scene file, out_dir/STEM.png; a scene that does not load is a failed job."""
+    from scanshade.scene.load import load_scene
+
+    from .jobs import scene_inputs
+
+    taken: dict[str, Path] = {}
+    jobs = []
+    for path in scenes:
+        path = Path(path)
+        output = out_dir / f"{path.stem}.png"
+        if output.name in taken:
+            _fail(f"{path}: would overwrite the image of {taken[output.name]} ({output}); "
+                  "scene files of one batch need different names")
+        taken[output.name] = path
+        try:
+            scene = load_scene(path)
+        except SceneError as error:
+            jobs.append(Job(name=str(path), output=output, inputs=(path,), error=str(error)))
+            continue
+        jobs.append(Job(name=str(path), output=output, scene=scene, shading=shading, specular=specular,
+                        size=size, inputs=(path, *scene_inputs(scene))))
+    return jobs
+
+
+@click.command()
+@click.argument("scenes", nargs=-1, required=True, metavar="SCENE...",
+                type=click.Path(dir_okay=False, path_type=Path))
+@_common
+def batch(scenes, out_dir, size, shading, specular, jobs, force, scheduler):
+    """Render many scene files, one image each: OUTPUT/STEM.png.
+
+    A scene that does not load or render is reported with its reason and
+    the others go on.
+
+    \b
+    Example:
+      scanshade batch scenes/*.toml -o renders/ --size 320x240
+    """
+    job_list = scene_jobs(scenes, out_dir, shading=shading, specular=specular, size=size)
+    _output_folder(out_dir)
+    summary = _run(Batch(job_list, force=force), jobs, scheduler)
+    _report(summary)
+    _finish(summary)

@@ -1,0 +1,135 @@
+"""Turntables: the camera orbiting its target, as an animated GIF (or an MP4).
+
+Frame k of N moves the eye about the axis through the target along the
+camera's up vector by 360 k / N degrees (right-handed: counter-clockwise
+seen from above), keeping its distance and height; the up vector and the
+lights stay where they are, so the object turns under a fixed lighting
+as on a real turntable. Frame 0 is the scene's own view. The GIF loops
+forever; MP4 needs imageio's ffmpeg plugin (``pip install imageio[ffmpeg]``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+FPS = 25
+FORMATS = (".gif", ".mp4")
+
+
+def orbit(eye, target, up, angle_deg: float) -> tuple[float, float, float]:
+    """The eye rotated by angle_deg about the line through target along up (Rodrigues)."""
+    k = np.asarray(up, dtype=np.float64)
+    k = k / np.linalg.norm(k)
+    v = np.asarray(eye, dtype=np.float64) - np.asarray(target, dtype=np.float64)
+    a = np.radians(angle_deg)
+    rotated = v * np.cos(a) + np.cross(k, v) * np.sin(a) + k * np.dot(k, v) * (1.0 - np.cos(a))
+    return tuple(float(c) for c in np.asarray(target, dtype=np.float64) + rotated)
+
+
+def frame_scenes(scene, frames: int) -> list:
+    """The scene once per frame, the camera moved along its orbit."""
+    cam = scene.camera
+    return [dataclasses.replace(scene, camera=dataclasses.replace(
+                cam, eye=orbit(cam.eye, cam.target, cam.up, 360.0 * k / frames)))
+            for k in range(frames)]
+
+
+def render_frames(scene, frames: int, *, shading=None, specular=None, size=None) -> list[np.ndarray]:
+    """uint8 (h, w, 3) frames of the turntable."""
+    from scanshade.output import to_uint8
+    from scanshade.pipeline import render
+
+    return [to_uint8(render(s, shading=shading, specular=specular, size=size))
+            for s in frame_scenes(scene, frames)]
+
+
+def has_mp4() -> bool:
+    return importlib.util.find_spec("imageio_ffmpeg") is not None
+
+
+def _write_gif(path: Path, frames: list[np.ndarray]) -> None:
+    import imageio.v3 as iio
+
+    from scanshade.output import write_atomic
+
+    data = iio.imwrite("<bytes>", np.stack(frames), extension=".gif", plugin="pillow",
+                       duration=1000 / FPS, loop=0)
+    write_atomic(path, data)
+
+
+def _write_mp4(path: Path, frames: list[np.ndarray]) -> None:
+    import imageio.v3 as iio
+
+    # ffmpeg writes to a file name: a temporary one beside the output, renamed when complete.
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".mp4", dir=path.parent)
+    os.close(fd)
+    try:
+        iio.imwrite(tmp, np.stack(frames), plugin="FFMPEG", fps=FPS, macro_block_size=1)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_animation(path: str | os.PathLike, frames: list[np.ndarray]) -> None:
+    """Frames to a .gif or .mp4 by the path's suffix, atomically."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        _write_gif(path, frames)
+    elif suffix == ".mp4":
+        _write_mp4(path, frames)
+    else:
+        raise ValueError(f"unknown animation format {suffix!r}: expected one of {', '.join(FORMATS)}")
+
+
+def _fail(message: str) -> None:
+    import click
+
+    click.echo(f"scanshade: error: {message}", err=True)
+    sys.exit(2)
+
+
+def _check_output(output: Path) -> None:
+    suffix = output.suffix.lower()
+    if suffix not in FORMATS:
+        _fail(f"{output}: a turntable is an animation: expected {' or '.join(FORMATS)}, "
+              f"got {suffix or '(none)'!r}")
+    if suffix == ".mp4" and not has_mp4():
+        _fail(f"{output}: writing MP4 needs imageio's ffmpeg plugin (pip install imageio[ffmpeg]); "
+              "a .gif needs nothing more")
+    if not output.parent.exists():
+        _fail(f"{output}: the folder {str(output.parent)!r} does not exist")
+
+
+def turntable_command(scene_path: Path, output: Path, frames: int, *, shading=None, specular=None,
+                      size=None, stats: bool = False) -> None:
+    """`scanshade render SCENE --turntable N -o out.gif`: errors as the render command's."""
+    import click
+
+    from scanshade.errors import SceneError
+    from scanshade.scene.load import load_scene
+
+    _check_output(output)
+    try:
+        start = time.perf_counter()
+        scene = load_scene(scene_path)
+        images = render_frames(scene, frames, shading=shading, specular=specular, size=size)
+        write_animation(output, images)
+    except SceneError as error:
+        _fail(str(error))
+    except OSError as error:
+        _fail(f"{output}: cannot write: {error.strerror or error}")
+    if stats:
+        h, w = images[0].shape[:2]
+        seconds = time.perf_counter() - start
+        click.echo(f"{output}: {frames} frames of {w}x{h} in {seconds:.2f} s "
+                   f"({frames / seconds:.1f} frames/s)")

@@ -1,0 +1,137 @@
+"""`scanshade bench`: what accuracy costs in time, from the command line.
+
+The CLI registers this command at import, so only click is imported at
+module level; NumPy, Numba and matplotlib wait until the command runs. Bad
+input is one line on stderr and exit status 2, as everywhere in the CLI.
+"""
+
+from __future__ import annotations
+
+import sys
+from importlib import resources
+from pathlib import Path
+
+import click
+
+MODES = ("flat", "gouraud", "phong")
+DEFAULT_TESSELLATIONS = "8,16,32,64,128,256"
+MIN_TESSELLATION = 4   # a sphere needs 3 slices and 2 stacks: N = 4 is the coarsest with N / 2 >= 2
+
+
+def builtin_bench_scene() -> Path:
+    """The benchmark's own sphere scene, shipped inside the package."""
+    return Path(str(resources.files("scanshade") / "data" / "bench_sphere.toml"))
+
+
+def _modes(ctx, param, value):
+    names = [m.strip() for m in value.split(",") if m.strip()]
+    unknown = [m for m in names if m not in MODES]
+    if unknown or not names:
+        raise click.BadParameter(f"expected a comma-separated list of {', '.join(MODES)}, got {value!r}")
+    return tuple(dict.fromkeys(names))
+
+
+def _tessellations(ctx, param, value):
+    try:
+        counts = [int(v) for v in value.split(",") if v.strip()]
+    except ValueError:
+        raise click.BadParameter(f"expected comma-separated integers such as 8,16,32, got {value!r}") from None
+    if not counts or min(counts) < MIN_TESSELLATION:
+        raise click.BadParameter(f"expected integers >= {MIN_TESSELLATION}, got {value!r}")
+    return tuple(sorted(set(counts)))
+
+
+def _size(ctx, param, value):
+    try:
+        w, h = (int(v) for v in value.lower().split("x"))
+    except ValueError:
+        raise click.BadParameter(f"expected WIDTHxHEIGHT such as 640x480, got {value!r}") from None
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise click.BadParameter(f"width and height must be 1..16384, got {value!r}")
+    return w, h
+
+
+def _fail(message: str) -> None:
+    click.echo(f"scanshade: error: {message}", err=True)
+    sys.exit(2)
+
+
+def _run_with_progress(scene, modes, tessellations, size, repeat):
+    from scanshade.bench.run import bench_steps, run_bench
+
+    total = bench_steps(modes, tessellations)
+    with click.progressbar(length=total, label="bench", file=sys.stderr,
+                           show_pos=True, item_show_func=lambda item: item or "") as bar:
+        started = []
+
+        def on_step(label):
+            bar.update(1 if started else 0, label)
+            started.append(label)
+
+        result = run_bench(scene, modes=modes, tessellations=tessellations, size=size, repeat=repeat,
+                           on_step=on_step)
+        bar.update(1, "done")
+    return result
+
+
+@click.command()
+@click.argument("scene", required=False, type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--modes", default=",".join(MODES), show_default=True, callback=_modes,
+              help="Shading modes to measure; flat is measured at the provoking vertex and at the centroid.")
+@click.option("--tessellations", default=DEFAULT_TESSELLATIONS, show_default=True, callback=_tessellations,
+              help="Tessellations N: sphere slices N, stacks N/2; torus rings N, sides N/2; teapot grid N.")
+@click.option("--size", default="640x480", show_default=True, callback=_size, metavar="WxH",
+              help="Image size.")
+@click.option("--repeat", default=5, show_default=True, type=click.IntRange(min=1),
+              help="Timed renders per mode and tessellation (after one warm-up).")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write every measurement to this JSON file.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Draw time against error to this PNG (needs the 'plot' extra: matplotlib).")
+def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
+    """Time flat, Gouraud and Phong shading and measure their error against an exact reference.
+
+    SCENE's first object is measured (a sphere, torus, plane or teapot);
+    without SCENE, a built-in sphere with a specular highlight. The
+    reference casts a ray through every pixel center at the exact surface
+    and lights it with the same equation.
+
+    \b
+    Examples:
+      scanshade bench --plot tradeoff.png
+      scanshade bench benchmarks/bench_teapot.toml --tessellations 4,8,16,32 --json teapot.json
+    """
+    from scanshade.errors import ScanshadeError
+
+    for path in (json_path, plot_path):
+        if path is not None and not path.parent.exists():
+            _fail(f"{path}: the folder {str(path.parent)!r} does not exist")
+    if plot_path is not None:
+        from scanshade.bench.plot import PlotUnavailable, require_matplotlib
+
+        try:
+            require_matplotlib()
+        except PlotUnavailable as error:
+            _fail(str(error))
+    try:
+        from scanshade.bench.reference import measured_kind
+        from scanshade.bench.run import text_table
+        from scanshade.scene.load import load_scene
+
+        loaded = load_scene(scene if scene is not None else builtin_bench_scene())
+        measured_kind(loaded)   # before any work: is the first object measurable?
+        result = _run_with_progress(loaded, modes, tessellations, size, repeat)
+    except ScanshadeError as error:
+        _fail(str(error))
+    click.echo(text_table(result))
+    try:
+        if json_path is not None:
+            from scanshade.bench.run import to_json
+
+            json_path.write_text(to_json(result), encoding="utf-8")
+        if plot_path is not None:
+            from scanshade.bench.plot import plot_tradeoff
+
+            plot_tradeoff(result, plot_path)
+    except OSError as error:
+        _fail(f"cannot write: {error.strerror or error}")

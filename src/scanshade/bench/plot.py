@@ -1,0 +1,64 @@
+"""Time against error, one curve per mode: for this error, which mode is cheapest?
+
+Each curve runs through a mode's tessellations, coarse to fine, each point
+labelled with its N; the dashed line is 1/255, the error an 8-bit image
+cannot show. Both axes are logarithmic, since both quantities span
+decades. matplotlib is an optional extra (``pip install 'scanshade[plot]'``)
+and is imported only here.
+"""
+
+from __future__ import annotations
+
+import math
+
+from scanshade.bench.run import TARGET_RMSE
+
+_STYLE = {"flat-provoking": ("tab:red", "v"), "flat-centroid": ("tab:orange", "^"),
+          "gouraud": ("tab:blue", "o"), "phong": ("tab:green", "s")}
+
+
+class PlotUnavailable(Exception):
+    """matplotlib is not installed."""
+
+
+def require_matplotlib():
+    """Import the non-interactive backend, or say what to install."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise PlotUnavailable("--plot needs matplotlib: pip install 'scanshade[plot]'") from None
+    return plt
+
+
+def plot_tradeoff(bench: dict, path, region: str = "interior") -> None:
+    """Write the time-versus-error picture of a run_bench result to path (PNG, small)."""
+    plt = require_matplotlib()
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=100)
+    for mode in dict.fromkeys(r["mode"] for r in bench["results"]):
+        rows = sorted((r for r in bench["results"] if r["mode"] == mode), key=lambda r: r["tessellation"])
+        points = [(r["seconds"]["total"]["median"] * 1e3, r["error"][region]["rmse"], r["tessellation"])
+                  for r in rows if r["error"][region]["rmse"] > 0 and not math.isnan(r["error"][region]["rmse"])]
+        if not points:
+            continue
+        color, marker = _STYLE.get(mode, (None, "o"))
+        ax.plot([p[0] for p in points], [p[1] for p in points], marker=marker, color=color, label=mode,
+                markersize=4, linewidth=1.2)
+        for x, y, n in points:
+            ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(3, 3), fontsize=7, color=color)
+    ax.axhline(TARGET_RMSE, color="grey", linestyle="--", linewidth=0.8)
+    ax.annotate("1/255", (ax.get_xlim()[0], TARGET_RMSE), textcoords="offset points", xytext=(2, 2),
+                fontsize=7, color="grey")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("median time per frame (ms)")
+    ax.set_ylabel(f"RMSE against the exact reference ({region} pixels)")
+    w, h = bench["size"]
+    ax.set_title(f"{bench['primitive']} {w}x{h}: error against time (labels: tessellation N)", fontsize=9)
+    ax.grid(True, which="both", linewidth=0.3, alpha=0.5)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,1 @@
+# A package, so these test modules do not clash with same-named ones elsewhere in tests/.

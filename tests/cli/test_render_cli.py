@@ -1,0 +1,251 @@
+"""`scanshade render`: what it writes, what it prints, and how it refuses bad input.
+
+In-process through click's CliRunner (the kernels compile once for the
+whole file); `python -m scanshade` as a real subprocess. Frames are small
+(--size 64x48) to keep this fast.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import scanshade
+from scanshade.cli import main
+
+SCENES = Path(__file__).resolve().parents[2] / "scenes"
+TEAPOT = SCENES / "teapot.toml"
+SMALL = ["--size", "64x48"]
+MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def assert_ok(result):
+    assert result.exit_code == 0, (result.output, result.exception)
+
+
+def assert_refused(result, *words):
+    """Exit status 2, one line on stderr holding every word, no traceback."""
+    assert result.exit_code == 2, (result.output, result.exception)
+    assert isinstance(result.exception, SystemExit)   # not an exception escaping the command
+    assert "Traceback" not in result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, lines
+    for word in words:
+        assert str(word) in lines[0], (word, lines[0])
+    return lines[0]
+
+
+def read_png(path):
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return iio.imread(data, extension=".png"), data
+
+
+# --- writing ------------------------------------------------------------------
+
+def test_render_writes_an_8bit_rgb_png_of_the_scenes_size(tmp_path):
+    scene = tmp_path / "small.toml"
+    scene.write_text("[render]\nwidth = 40\nheight = 30\n[[object]]\n", encoding="utf-8")
+    out = tmp_path / "out.png"
+    result = run("render", scene, "-o", out)
+    assert_ok(result)
+    pixels, data = read_png(out)
+    assert pixels.dtype == np.uint8 and pixels.shape == (30, 40, 3)
+    # Linear values: the PNG carries no color-space chunk that would make viewers re-interpret them.
+    assert b"sRGB" not in data and b"gAMA" not in data and b"iCCP" not in data
+
+
+def test_size_overrides_the_scenes_size(tmp_path):
+    out = tmp_path / "out.png"
+    assert_ok(run("render", TEAPOT, "-o", out, *SMALL))
+    assert read_png(out)[0].shape == (48, 64, 3)
+    assert_ok(run("render", TEAPOT, "-o", out, "--size", "30x20"))
+    assert read_png(out)[0].shape == (20, 30, 3)
+
+
+@pytest.mark.parametrize("size", ["64", "64by48", "0x48", "64x-1", "20000x10"])
+def test_a_bad_size_is_a_usage_error(tmp_path, size):
+    result = run("render", TEAPOT, "-o", tmp_path / "out.png", "--size", size)
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_every_shading_mode_renders_and_each_gives_another_picture(tmp_path):
+    digests = set()
+    for mode in MODES:
+        out = tmp_path / f"{mode}.png"
+        assert_ok(run("render", TEAPOT, "-o", out, "--shading", mode, *SMALL))
+        pixels, _ = read_png(out)
+        assert pixels.shape == (48, 64, 3)
+        digests.add(hashlib.sha256(pixels.tobytes()).hexdigest())
+    assert len(digests) == len(MODES)
+
+
+def test_an_unknown_shading_mode_is_refused(tmp_path):
+    result = run("render", TEAPOT, "-o", tmp_path / "out.png", "--shading", "toon")
+    assert result.exit_code == 2 and "toon" in result.output
+
+
+def test_without_a_scene_renders_the_builtin_teapot(tmp_path):
+    full, small, scenes_copy = tmp_path / "full.png", tmp_path / "small.png", tmp_path / "copy.png"
+    assert_ok(run("render", "-o", full))
+    assert read_png(full)[0].shape == (480, 640, 3)
+    assert_ok(run("render", "-o", small, *SMALL))
+    assert_ok(run("render", TEAPOT, "-o", scenes_copy, *SMALL))
+    assert np.array_equal(read_png(small)[0], read_png(scenes_copy)[0])
+
+
+def test_npy_output_is_the_float_frame_the_png_rounds(tmp_path):
+    png, npy = tmp_path / "out.png", tmp_path / "out.npy"
+    assert_ok(run("render", TEAPOT, "-o", png, *SMALL))
+    assert_ok(run("render", TEAPOT, "-o", npy, *SMALL))
+    frame = np.load(npy)
+    assert frame.dtype == np.float32 and frame.shape == (48, 64, 3)
+    assert frame.min() >= 0.0 and frame.max() <= 1.0
+    pixels = read_png(png)[0]
+    # floor(255 c + 0.5): within half a step of the float value, so well within 1/255.
+    assert np.abs(pixels / 255.0 - frame).max() <= 0.5 / 255 + 1e-6
+    scaled = 255.0 * frame.astype(np.float64) + 0.5
+    # float32 arithmetic may round a value sitting on a half step either way, nothing else
+    on_half_step = np.abs(scaled - np.round(scaled)) < 1e-4
+    expected = np.floor(scaled)
+    assert ((pixels == expected) | on_half_step).all()
+
+
+def test_stats_names_every_stage_and_the_triangles(tmp_path):
+    result = run("render", TEAPOT, "-o", tmp_path / "out.png", "--stats", *SMALL)
+    assert_ok(result)
+    firsts = [line.split()[0] for line in result.stdout.splitlines() if line.strip()]
+    for stage in ("load", "geometry", "raster", "shade", "write", "triangles"):
+        assert stage in firsts, (stage, result.stdout)
+
+
+def test_without_stats_prints_nothing(tmp_path):
+    result = run("render", TEAPOT, "-o", tmp_path / "out.png", *SMALL)
+    assert_ok(result)
+    assert result.stdout == "" and result.stderr == ""
+
+
+# --- refusing bad input ---------------------------------------------------------
+
+OBJ = "[[object]]\n"
+
+BAD_SCENES = [
+    # id, scene text, words the one error line must hold: the table and the key
+    pytest.param("[render]\nwidht = 64\n" + OBJ, ["[render]", "widht", "width"], id="typo-key-in-render"),
+    pytest.param(OBJ + "material = { preset = 'gold', shininess = 200 }\n",
+                 ["[object.0.material]", "shininess", "200"], id="shininess-200-inline"),
+    pytest.param("[[light]]\nspot_cutoff = 120\n" + OBJ, ["[light.0]", "spot_cutoff", "120"], id="spot-cutoff-120"),
+    pytest.param(OBJ + "mesh = 'missing.obj'\n", ["[object.0]", "mesh", "missing.obj"], id="missing-mesh-file"),
+    pytest.param(OBJ + "material = 'golden'\n", ["[object.0]", "material", "golden"], id="unknown-preset"),
+    pytest.param(OBJ * 2 + "back_material = 'chrom'\n", ["[object.1]", "back_material", "chrom"],
+                 id="unknown-back-preset"),
+    pytest.param("[camera]\neye = [0, 0, 0]\n" + OBJ, ["[camera]", "target"], id="eye-on-target"),
+    pytest.param("[render\nwidth = 64\n" + OBJ, ["invalid TOML", "line 1"], id="invalid-toml"),
+    pytest.param(OBJ + "material = { diffuse = [1, 1, 1],\n  shininess = 3 }\n", ["invalid TOML"],
+                 id="inline-table-over-two-lines"),
+]
+
+
+@pytest.mark.parametrize("text, words", BAD_SCENES)
+def test_bad_scene_is_one_line_naming_file_table_and_key(tmp_path, text, words):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(text, encoding="utf-8")
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), scene, *words)
+    assert not (tmp_path / "out.png").exists()
+
+
+NOT_YET = [
+    pytest.param("[render]\nshadows = true\n" + OBJ, ["[render]", "shadows"], id="shadows"),
+    pytest.param("[[light]]\ncast_shadows = true\n" + OBJ, ["[light.0]", "cast_shadows"], id="cast-shadows"),
+    pytest.param(OBJ + "texture = 'wood.png'\n", ["[object.0]", "texture"], id="texture"),
+    pytest.param(OBJ + "material = { diffuse = [0.8, 0.8, 0.8, 0.5] }\n", ["[object.0.material]", "diffuse"],
+                 id="diffuse-alpha"),
+]
+
+
+@pytest.mark.parametrize("text, words", NOT_YET)
+def test_keys_not_rendered_yet_are_refused_as_such(tmp_path, text, words):
+    scene = tmp_path / "later.toml"
+    scene.write_text(text, encoding="utf-8")
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), scene, "not supported yet", *words)
+
+
+def test_an_opaque_diffuse_alpha_is_accepted(tmp_path):
+    scene = tmp_path / "opaque.toml"
+    scene.write_text(OBJ + "material = { diffuse = [0.8, 0.8, 0.8, 1.0] }\n", encoding="utf-8")
+    assert_ok(run("render", scene, "-o", tmp_path / "out.png", *SMALL))
+
+
+def test_a_missing_scene_file_is_named(tmp_path):
+    missing = tmp_path / "nowhere.toml"
+    assert_refused(run("render", missing, "-o", tmp_path / "out.png"), missing)
+
+
+@pytest.mark.parametrize("mesh_text, name", [
+    ("", "empty.obj"),
+    ("ply\nformat ascii 1.0\nelement vertex 2\nend_header\nnot numbers\n", "broken.ply"),
+])
+def test_an_unreadable_mesh_file_is_refused_without_a_traceback(tmp_path, mesh_text, name):
+    (tmp_path / name).write_text(mesh_text, encoding="utf-8")
+    scene = tmp_path / "scene.toml"
+    scene.write_text(OBJ + f"mesh = '{name}'\n", encoding="utf-8")
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png", *SMALL), scene, "[object.0]", "mesh", name)
+
+
+def test_a_failed_render_leaves_an_existing_output_untouched(tmp_path):
+    out = tmp_path / "keep.png"
+    assert_ok(run("render", TEAPOT, "-o", out, *SMALL))
+    before = out.read_bytes()
+    scene = tmp_path / "bad.toml"
+    scene.write_text("[render]\nwidht = 64\n" + OBJ, encoding="utf-8")
+    assert_refused(run("render", scene, "-o", out, *SMALL), scene)
+    assert out.read_bytes() == before
+    # nor does a failure leave a temporary file behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "keep.png"]
+
+
+@pytest.mark.parametrize("name", ["out.jpg", "out", "out.png.bak"])
+def test_an_unknown_output_format_is_refused(tmp_path, name):
+    line = assert_refused(run("render", TEAPOT, "-o", tmp_path / name, *SMALL), name)
+    assert ".png" in line and ".npy" in line
+    assert not (tmp_path / name).exists()
+
+
+def test_an_output_folder_that_does_not_exist_is_refused(tmp_path):
+    assert_refused(run("render", TEAPOT, "-o", tmp_path / "no" / "out.png", *SMALL), "out.png")
+
+
+# --- the command itself -------------------------------------------------------------
+
+def test_version():
+    result = run("--version")
+    assert_ok(result)
+    assert scanshade.__version__ in result.stdout and "scanshade" in result.stdout
+
+
+def test_render_help_shows_an_example():
+    result = run("render", "--help")
+    assert_ok(result)
+    assert "Example" in result.stdout
+    assert "scanshade render " in result.stdout and ".png" in result.stdout
+
+
+def test_python_dash_m_scanshade_help():
+    result = subprocess.run([sys.executable, "-m", "scanshade", "--help"], capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "render" in result.stdout
+    assert "Traceback" not in result.stderr

@@ -1,0 +1,52 @@
+"""Suite-wide: report how much Numba compiled, so the kernel-variant budget stays visible.
+
+A cold run (empty cache) compiles every kernel variant the tests ask for;
+a warm run loads them from the disk cache and should report (nearly)
+nothing. The budget is about 40 lighting variants and 3 minutes cold.
+"""
+
+import sys
+import time
+from pathlib import Path
+
+from numba.core import event
+
+sys.path.insert(0, str(Path(__file__).parent / "raster"))   # rasterhelp, shared by raster and robust tests
+
+
+class _CompileClock(event.Listener):
+    """Top-level compilations only: nested callee compiles count in their caller's time."""
+
+    def __init__(self):
+        self.depth = 0
+        self.started = 0.0
+        self.count = 0
+        self.seconds = 0.0
+
+    def on_start(self, ev):
+        if self.depth == 0:
+            self.started = time.perf_counter()
+        self.depth += 1
+
+    def on_end(self, ev):
+        self.depth -= 1
+        if self.depth == 0:
+            self.count += 1
+            self.seconds += time.perf_counter() - self.started
+
+
+_clock = _CompileClock()
+event.register("numba:compile", _clock)
+
+
+def _lighting_variants():
+    from scanshade.shading import lighting
+    from scanshade.shading.variants import compiled_variants
+
+    return sum(len(compiled_variants(k)) for k in (lighting.light_vertices, lighting.shade_pixels))
+
+
+def pytest_terminal_summary(terminalreporter):
+    terminalreporter.write_line(
+        f"numba: {_clock.count} compilations in {_clock.seconds:.1f} s; "
+        f"lighting kernel variants used: {_lighting_variants()}")

@@ -1,0 +1,443 @@
+"""The reference picture: a scanshade Scene drawn by OpenGL itself (Mesa's OSMesa, llvmpipe).
+
+scanshade promises OpenGL 1.x fixed-function pictures, so the strongest
+check is to ask OpenGL for the same picture. This module draws a loaded
+Scene with OpenGL's own state machine: glOrtho / gluPerspective, gluLookAt,
+glTranslate / glRotate / glScale, glLight, glLightModel, glMaterial,
+glShadeModel, glFrontFace, glCullFace. Only the triangles are shared: both
+renderers draw the arrays of scanshade.pipeline.object_mesh, so the
+comparison tests transforms, lighting, interpolation and rasterization, not
+the tessellation of the built-in primitives.
+
+Two of scanshade's modes have no fixed-function counterpart: per-pixel
+`phong` shading and the `specular = "phong"` reflection-vector highlight.
+For those a small GLSL 1.20 program reads the same built-in light, material
+and light-model state and evaluates the contract's equation, per vertex or
+per pixel.
+
+The context renders into a float RGBA buffer, so the comparison sees
+OpenGL's colors before 8-bit quantization; alpha is cleared to 0 and every
+drawn fragment writes 1, which makes alpha the coverage mask.
+
+PYOPENGL_PLATFORM must say "osmesa" before OpenGL is first imported, so
+this module sets it at import time and imports OpenGL lazily: importing
+it never fails, and ``unavailable()`` says what is missing.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+os.environ["PYOPENGL_PLATFORM"] = "osmesa"
+
+INSTALL_HINT = "apt-get install libosmesa6 libglu1-mesa, then pip install -e '.[reference]'"
+
+_gl = None          # (GL, GLU, osmesa) once imported
+_problem = None     # why OpenGL through OSMesa cannot be used, once known
+
+
+def _load():
+    """Import PyOpenGL on OSMesa and prove it can make a context; remember why not."""
+    global _gl, _problem
+    if _gl is not None or _problem is not None:
+        return
+    if "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM") != "osmesa":
+        _problem = "PyOpenGL was imported before PYOPENGL_PLATFORM was set to osmesa"
+        return
+    try:
+        from OpenGL import GL, GLU, osmesa
+    except Exception as error:  # ImportError, or PyOpenGL failing to find libOSMesa
+        _problem = f"PyOpenGL with OSMesa is not usable ({type(error).__name__}: {error})"
+        return
+    try:
+        if not bool(GLU.gluLookAt):
+            raise RuntimeError("libGLU was not found")
+        ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
+        if not ctx:
+            raise RuntimeError("OSMesaCreateContextExt returned no context")
+        osmesa.OSMesaDestroyContext(ctx)
+    except Exception as error:
+        _problem = f"OSMesa cannot make a context ({type(error).__name__}: {error})"
+        return
+    _gl = (GL, GLU, osmesa)
+
+
+def unavailable() -> str | None:
+    """None when OpenGL through OSMesa works here, else the reason it does not."""
+    _load()
+    return _problem
+
+
+# --- the GLSL program for what fixed-function OpenGL cannot do -------------
+
+# The contract's equation, written against the built-in state that
+# glLight / glMaterial / glLightModel set, so both paths share one set of
+# state calls. GLSL exposes neither GL_LIGHT_MODEL_LOCAL_VIEWER nor
+# GL_LIGHT_MODEL_TWO_SIDE, so those come in as uniforms.
+_SHADE = """
+uniform int n_lights;
+uniform bool local_viewer;
+uniform bool phong_specular;
+uniform bool use_vertex_color;
+uniform bool two_side;
+uniform bool per_pixel;
+
+// The contract's x^0 = 1 for every x >= 0; GLSL leaves pow(0, y) undefined.
+float power(float x, float f)
+{
+    if (f == 0.0)
+        return 1.0;
+    return x > 0.0 ? pow(x, f) : 0.0;
+}
+
+vec3 shade(vec3 n, vec3 p, bool back, vec3 vertex_color)
+{
+    vec3 emission = back ? gl_BackMaterial.emission.rgb : gl_FrontMaterial.emission.rgb;
+    vec3 rho_a = back ? gl_BackMaterial.ambient.rgb : gl_FrontMaterial.ambient.rgb;
+    vec3 rho_d = back ? gl_BackMaterial.diffuse.rgb : gl_FrontMaterial.diffuse.rgb;
+    vec3 rho_s = back ? gl_BackMaterial.specular.rgb : gl_FrontMaterial.specular.rgb;
+    float f = back ? gl_BackMaterial.shininess : gl_FrontMaterial.shininess;
+    if (use_vertex_color) {
+        rho_a = vertex_color;
+        rho_d = vertex_color;
+    }
+    vec3 c = emission + gl_LightModel.ambient.rgb * rho_a;
+    vec3 v = vec3(0.0, 0.0, 1.0);
+    if (local_viewer && length(p) > 0.0)
+        v = -normalize(p);
+    for (int i = 0; i < 8; ++i) {
+        if (i >= n_lights)
+            break;
+        vec4 position = gl_LightSource[i].position;
+        vec3 s;
+        float atten = 1.0;
+        if (position.w == 0.0) {
+            s = normalize(position.xyz);
+        } else {
+            vec3 d = position.xyz / position.w - p;
+            float dist = length(d);
+            s = dist > 0.0 ? d / dist : vec3(0.0);
+            atten = 1.0 / (gl_LightSource[i].constantAttenuation
+                           + gl_LightSource[i].linearAttenuation * dist
+                           + gl_LightSource[i].quadraticAttenuation * dist * dist);
+        }
+        float spot = 1.0;
+        if (gl_LightSource[i].spotCutoff != 180.0) {
+            float cosine = dot(-s, normalize(gl_LightSource[i].spotDirection));
+            spot = cosine >= gl_LightSource[i].spotCosCutoff ? power(max(cosine, 0.0),
+                                                                     gl_LightSource[i].spotExponent)
+                                                             : 0.0;
+        }
+        if (spot == 0.0)
+            continue;
+        float n_dot_s = dot(n, s);
+        float highlight = 0.0;
+        if (n_dot_s > 0.0) {
+            float cosine;
+            if (phong_specular) {
+                cosine = dot(2.0 * n_dot_s * n - s, v);
+            } else {
+                vec3 h = s + v;
+                cosine = length(h) > 0.0 ? dot(n, normalize(h)) : 0.0;
+            }
+            highlight = power(max(cosine, 0.0), f);
+        }
+        c += atten * spot * (gl_LightSource[i].ambient.rgb * rho_a
+                             + gl_LightSource[i].diffuse.rgb * rho_d * max(n_dot_s, 0.0)
+                             + gl_LightSource[i].specular.rgb * rho_s * highlight);
+    }
+    return clamp(c, 0.0, 1.0);
+}
+"""
+
+_VERTEX = """#version 120
+varying vec3 eye_normal;
+varying vec3 eye_position;
+varying vec3 vertex_color;
+""" + _SHADE + """
+void main()
+{
+    vec4 p = gl_ModelViewMatrix * gl_Vertex;
+    eye_position = p.xyz / p.w;
+    eye_normal = normalize(gl_NormalMatrix * gl_Normal);   // GL_NORMALIZE
+    vertex_color = gl_Color.rgb;
+    if (per_pixel) {
+        gl_FrontColor = vec4(1.0);
+        gl_BackColor = vec4(1.0);
+    } else {
+        // Lit per vertex: Gouraud, or GL_FLAT's provoking vertex.
+        gl_FrontColor = vec4(shade(eye_normal, eye_position, false, gl_Color.rgb), 1.0);
+        gl_BackColor = two_side ? vec4(shade(-eye_normal, eye_position, true, gl_Color.rgb), 1.0)
+                                : gl_FrontColor;
+    }
+    gl_Position = ftransform();   // the very positions fixed-function OpenGL computes
+}
+"""
+
+_FRAGMENT = """#version 120
+varying vec3 eye_normal;
+varying vec3 eye_position;
+varying vec3 vertex_color;
+""" + _SHADE + """
+void main()
+{
+    if (per_pixel) {
+        // The interpolated normal, renormalized; a back face lit two-sided turns it around.
+        bool back = two_side && !gl_FrontFacing;
+        vec3 n = normalize(eye_normal);
+        gl_FragColor = vec4(shade(back ? -n : n, eye_position, back, vertex_color), 1.0);
+    } else {
+        gl_FragColor = vec4(gl_Color.rgb, 1.0);
+    }
+}
+"""
+
+
+def _compile(GL, kind, source):
+    shader = GL.glCreateShader(kind)
+    GL.glShaderSource(shader, source)
+    GL.glCompileShader(shader)
+    if not GL.glGetShaderiv(shader, GL.GL_COMPILE_STATUS):
+        log = GL.glGetShaderInfoLog(shader)
+        raise RuntimeError(f"the reference GLSL shader does not compile: {log!r}")
+    return shader
+
+
+def _program(GL):
+    version = GL.glGetString(GL.GL_SHADING_LANGUAGE_VERSION).decode().split()[0]
+    if tuple(int(x) for x in version.split(".")[:2]) < (1, 20):
+        raise RuntimeError(f"this OpenGL supports GLSL {version} only; the reference needs 1.20")
+    program = GL.glCreateProgram()
+    GL.glAttachShader(program, _compile(GL, GL.GL_VERTEX_SHADER, _VERTEX))
+    GL.glAttachShader(program, _compile(GL, GL.GL_FRAGMENT_SHADER, _FRAGMENT))
+    GL.glLinkProgram(program)
+    if not GL.glGetProgramiv(program, GL.GL_LINK_STATUS):
+        raise RuntimeError(f"the reference GLSL program does not link: {GL.glGetProgramInfoLog(program)!r}")
+    return program
+
+
+# --- state ----------------------------------------------------------------
+
+def _rgba(rgb, alpha=1.0):
+    return (*[float(x) for x in rgb[:3]], float(alpha))
+
+
+def _set_light(GL, index, light):
+    lid = GL.GL_LIGHT0 + index
+    GL.glEnable(lid)
+    GL.glLightfv(lid, GL.GL_AMBIENT, _rgba(light.ambient))
+    GL.glLightfv(lid, GL.GL_DIFFUSE, _rgba(light.diffuse))
+    GL.glLightfv(lid, GL.GL_SPECULAR, _rgba(light.specular))
+    # GL_POSITION and GL_SPOT_DIRECTION go through the modelview current now.
+    GL.glLightfv(lid, GL.GL_POSITION, [float(x) for x in light.position])
+    GL.glLightfv(lid, GL.GL_SPOT_DIRECTION, [float(x) for x in light.spot_direction])
+    GL.glLightf(lid, GL.GL_SPOT_CUTOFF, float(light.spot_cutoff))
+    GL.glLightf(lid, GL.GL_SPOT_EXPONENT, float(light.spot_exponent))
+    kc, kl, kq = (float(x) for x in light.attenuation)
+    GL.glLightf(lid, GL.GL_CONSTANT_ATTENUATION, kc)
+    GL.glLightf(lid, GL.GL_LINEAR_ATTENUATION, kl)
+    GL.glLightf(lid, GL.GL_QUADRATIC_ATTENUATION, kq)
+
+
+def _set_material(GL, face, material):
+    GL.glMaterialfv(face, GL.GL_AMBIENT, _rgba(material.ambient))
+    GL.glMaterialfv(face, GL.GL_DIFFUSE, _rgba(material.diffuse, material.alpha))
+    GL.glMaterialfv(face, GL.GL_SPECULAR, _rgba(material.specular))
+    GL.glMaterialfv(face, GL.GL_EMISSION, _rgba(material.emission))
+    GL.glMaterialf(face, GL.GL_SHININESS, float(material.shininess))
+
+
+def _model_transform(GL, obj):
+    """The contract's M = T * Rz * Ry * Rx * S, built by OpenGL's own matrix calls."""
+    GL.glTranslated(*[float(x) for x in obj.translate])
+    GL.glRotated(float(obj.rotate[2]), 0.0, 0.0, 1.0)
+    GL.glRotated(float(obj.rotate[1]), 0.0, 1.0, 0.0)
+    GL.glRotated(float(obj.rotate[0]), 1.0, 0.0, 0.0)
+    GL.glScaled(*[float(x) for x in np.broadcast_to(np.asarray(obj.scale, dtype=np.float64), (3,))])
+
+
+def _draw_arrays(GL, positions, normals, colors, faces):
+    """One glDrawElements over the mesh's own arrays; the arrays must outlive the call."""
+    GL.glEnableClientState(GL.GL_VERTEX_ARRAY)
+    GL.glVertexPointer(3, GL.GL_DOUBLE, 0, positions)
+    GL.glEnableClientState(GL.GL_NORMAL_ARRAY)
+    GL.glNormalPointer(GL.GL_DOUBLE, 0, normals)
+    if colors is not None:
+        GL.glEnableClientState(GL.GL_COLOR_ARRAY)
+        GL.glColorPointer(3, GL.GL_DOUBLE, 0, colors)
+    GL.glDrawElements(GL.GL_TRIANGLES, faces.size, GL.GL_UNSIGNED_INT, faces)
+    GL.glDisableClientState(GL.GL_COLOR_ARRAY)
+    GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
+    GL.glDisableClientState(GL.GL_VERTEX_ARRAY)
+
+
+def _mesh_arrays(obj, index, scene):
+    from scanshade.pipeline import object_mesh
+
+    mesh = object_mesh(obj, index, scene)
+    positions = np.ascontiguousarray(mesh.positions, dtype=np.float64)
+    normals = np.ascontiguousarray(mesh.normals, dtype=np.float64)
+    faces = np.ascontiguousarray(mesh.faces, dtype=np.uint32)
+    colors = None
+    if obj.vertex_colors and mesh.colors is not None:
+        colors = np.ascontiguousarray(mesh.colors[:, :3], dtype=np.float64)
+    return positions, normals, colors, faces
+
+
+def uses_glsl(scene) -> bool:
+    """Whether the scene needs the GLSL program: per-pixel lighting or the reflection-vector highlight."""
+    return scene.render.shading == "phong" or scene.render.specular == "phong"
+
+
+SUPPORTED_SHADING = ("unlit", "flat", "gouraud", "phong")
+
+
+def render_gl(scene, *, glsl: bool | None = None):
+    """Draw ``scene`` with OpenGL through OSMesa.
+
+    Returns (rgb, covered): rgb a (height, width, 3) float32 array and
+    covered a (height, width) bool array, both in image order (row 0 at the
+    top), as scanshade.render returns its frame. ``glsl`` forces the GLSL
+    program (True) or fixed-function lighting (False); by default the
+    program is used only where fixed-function OpenGL has no counterpart.
+    """
+    _load()
+    if _problem is not None:
+        raise RuntimeError(f"{_problem}; {INSTALL_HINT}")
+    GL, GLU, osmesa = _gl
+    r, cam, lm = scene.render, scene.camera, scene.light_model
+    if r.shading not in SUPPORTED_SHADING:
+        raise ValueError(f"the OpenGL reference draws {SUPPORTED_SHADING}, not {r.shading!r}")
+    if r.shading == "flat" and r.flat_at != "provoking_vertex":
+        raise ValueError("GL_FLAT lights the provoking vertex; flat_at = 'centroid' has no counterpart")
+    if r.interpolation != "perspective":
+        raise ValueError("OpenGL interpolates perspective-correctly; interpolation = 'screen' has no counterpart")
+    use_glsl = uses_glsl(scene) if glsl is None else glsl
+    if r.shading == "phong" and not use_glsl:
+        raise ValueError("per-pixel phong shading needs the GLSL program")
+    meshes = [_mesh_arrays(obj, i, scene) for i, obj in enumerate(scene.objects)]
+
+    width, height = r.width, r.height
+    buffer = np.zeros((height, width, 4), np.float32)
+    ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
+    if not ctx:
+        raise RuntimeError("OSMesaCreateContextExt failed")
+    try:
+        if not osmesa.OSMesaMakeCurrent(ctx, buffer, GL.GL_FLOAT, width, height):
+            raise RuntimeError("OSMesaMakeCurrent failed")
+        GL.glViewport(0, 0, width, height)
+        GL.glClearColor(*[float(x) for x in r.background], 0.0)   # alpha 0: not covered
+        GL.glClearDepth(1.0)
+        GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthFunc(GL.GL_LESS)
+        GL.glDisable(GL.GL_DITHER)   # no dithering of the float values
+        if r.cull == "none":
+            GL.glDisable(GL.GL_CULL_FACE)
+        else:
+            GL.glEnable(GL.GL_CULL_FACE)
+            GL.glCullFace(GL.GL_BACK if r.cull == "back" else GL.GL_FRONT)
+
+        GL.glMatrixMode(GL.GL_PROJECTION)
+        GL.glLoadIdentity()
+        if cam.projection == "ortho":
+            GL.glOrtho(*[float(x) for x in cam.ortho], float(cam.near), float(cam.far))
+        else:
+            GLU.gluPerspective(float(cam.fov_y), width / height, float(cam.near), float(cam.far))
+
+        GL.glMatrixMode(GL.GL_MODELVIEW)
+        GL.glLoadIdentity()
+        lit = r.shading != "unlit"
+        if lit:
+            # Eye-space lights are set before gluLookAt, world-space ones after it:
+            # GL_POSITION and GL_SPOT_DIRECTION take the modelview of the moment.
+            for i, light in enumerate(scene.lights):
+                if light.space == "eye":
+                    _set_light(GL, i, light)
+        GLU.gluLookAt(*[float(x) for x in (*cam.eye, *cam.target, *cam.up)])
+        if lit:
+            for i, light in enumerate(scene.lights):
+                if light.space == "world":
+                    _set_light(GL, i, light)
+            GL.glLightModelfv(GL.GL_LIGHT_MODEL_AMBIENT, _rgba(lm.ambient))
+            GL.glLightModeli(GL.GL_LIGHT_MODEL_LOCAL_VIEWER, int(bool(lm.local_viewer)))
+            GL.glLightModeli(GL.GL_LIGHT_MODEL_TWO_SIDE, int(bool(lm.two_side)))
+            GL.glEnable(GL.GL_NORMALIZE)
+        GL.glShadeModel(GL.GL_SMOOTH if r.shading in ("gouraud", "phong") else GL.GL_FLAT)
+
+        program = None
+        if lit and use_glsl:
+            program = _program(GL)
+            GL.glUseProgram(program)
+
+            def uniform(name, value):
+                GL.glUniform1i(GL.glGetUniformLocation(program, name), int(value))
+
+            uniform("n_lights", len(scene.lights))
+            uniform("local_viewer", lm.local_viewer)
+            uniform("phong_specular", r.specular == "phong")
+            uniform("two_side", lm.two_side)
+            uniform("per_pixel", r.shading == "phong")
+            if lm.two_side:
+                GL.glEnable(GL.GL_VERTEX_PROGRAM_TWO_SIDE)
+        elif lit:
+            GL.glEnable(GL.GL_LIGHTING)
+
+        for obj, (positions, normals, colors, faces) in zip(scene.objects, meshes):
+            GL.glPushMatrix()
+            _model_transform(GL, obj)
+            GL.glFrontFace(GL.GL_CCW if obj.front_face == "ccw" else GL.GL_CW)
+            back = obj.back_material if (lm.two_side and obj.back_material is not None) else obj.material
+            if lit:
+                _set_material(GL, GL.GL_FRONT, obj.material)
+                _set_material(GL, GL.GL_BACK, back)
+                if program is not None:
+                    uniform("use_vertex_color", colors is not None)
+                elif colors is not None:
+                    GL.glColorMaterial(GL.GL_FRONT_AND_BACK, GL.GL_AMBIENT_AND_DIFFUSE)
+                    GL.glEnable(GL.GL_COLOR_MATERIAL)
+                _draw_arrays(GL, positions, normals, colors, faces)
+                GL.glDisable(GL.GL_COLOR_MATERIAL)
+            else:
+                _draw_unlit(GL, scene, obj, back, positions, normals, colors, faces)
+            GL.glPopMatrix()
+        GL.glFinish()
+        pixels = GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_FLOAT)
+        rgba = np.asarray(pixels, dtype=np.float32).reshape(height, width, 4)
+        if program is not None:
+            GL.glUseProgram(0)
+            GL.glDeleteProgram(program)
+    finally:
+        osmesa.OSMesaDestroyContext(ctx)
+    rgba = rgba[::-1]   # OpenGL's row 0 is the bottom one
+    return np.ascontiguousarray(rgba[..., :3]), rgba[..., 3] > 0.5
+
+
+def _draw_unlit(GL, scene, obj, back, positions, normals, colors, faces):
+    """`unlit`: lighting off, the face filled with its diffuse color (or its provoking vertex's color).
+
+    With two-sided lighting a back face takes the back material's diffuse
+    color; lighting is off, so OpenGL will not choose it: the front faces
+    and the back faces are drawn as two culled passes instead.
+    """
+    cull = scene.render.cull
+    two_colors = scene.light_model.two_side and back is not obj.material and colors is None
+    if not two_colors:
+        GL.glColor4f(*_rgba(obj.material.diffuse))
+        _draw_arrays(GL, positions, normals, colors, faces)
+        return
+    GL.glEnable(GL.GL_CULL_FACE)
+    for side, material in ((GL.GL_BACK, obj.material), (GL.GL_FRONT, back)):
+        # side is the face culled in this pass; skip a pass the scene culls anyway
+        if (cull == "back" and side == GL.GL_FRONT) or (cull == "front" and side == GL.GL_BACK):
+            continue
+        GL.glCullFace(side)
+        GL.glColor4f(*_rgba(material.diffuse))
+        _draw_arrays(GL, positions, normals, colors, faces)
+    if cull == "none":
+        GL.glDisable(GL.GL_CULL_FACE)
+    else:
+        GL.glCullFace(GL.GL_BACK if cull == "back" else GL.GL_FRONT)
