@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-boundscheck clean
+.PHONY: demo test test-boundscheck gallery clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,3 +28,8 @@ test-boundscheck: $(STAMP)
 
 clean:
 	rm -rf $(VENV) teapot.png
+
+# The README's gallery: every example scene in every mode.
+gallery: $(STAMP)
+	$(BIN)/python docs/gallery/make_gallery.py > docs/gallery/table.md
+	$(BIN)/python -m scanshade render scenes/teapot.toml -o docs/gallery/teapot.png

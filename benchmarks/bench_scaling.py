@@ -101,7 +101,7 @@ def markdown(rows, key, fitted, unit):
 
 
 def plot(triangles, pixels, path):
-    from scanshade.bench.plot import require_matplotlib
+    from scanshade.bench.plot import require_matplotlib, save_small
 
     plt = require_matplotlib()
     fig, axes = plt.subplots(1, 2, figsize=(8.8, 3.6), dpi=100)
@@ -118,7 +118,7 @@ def plot(triangles, pixels, path):
         ax.grid(True, which="both", linewidth=0.3, alpha=0.5)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_small(fig, path)
     plt.close(fig)
 
 

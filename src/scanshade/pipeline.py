@@ -17,10 +17,13 @@ import numpy as np
 
 from scanshade.geometry import transform
 from scanshade.geometry.clip import clip_segments, clip_triangles
+from scanshade.geometry.vertex import object_geometry
 from scanshade.raster.edges import snap
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import lighting
+from scanshade.shading.faces import paint_faces
 from scanshade.shading.lighting import light_vertices, shade_pixels
+from scanshade.shading import plan
 from scanshade.shading.plan import make_plan
 from scanshade.shading.variants import call_variant
 
@@ -56,12 +59,6 @@ class _Part:
     colors: np.ndarray        # (V, 3) vertex colors, or (0, 3)
     material: np.ndarray      # packed front material
     back_material: np.ndarray
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    length = np.linalg.norm(v, axis=-1, keepdims=True)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(length > 0, v / length, 0.0)
 
 
 def object_mesh(obj, index, scene):
@@ -100,31 +97,23 @@ def _prepared_mesh(source, stamp, smooth, crease_angle, front_face, scene_file, 
     return mesh
 
 
-def _front_faces(clip: np.ndarray, faces: np.ndarray, clockwise: bool) -> np.ndarray:
-    """Counter-clockwise in window coordinates: det of the clip-space [x y w] rows > 0."""
-    rows = clip[faces][:, :, [0, 1, 3]]
-    ccw = np.linalg.det(rows) > 0
-    return ~ccw if clockwise else ccw
-
-
 def _object_part(obj, index, scene, view, proj) -> _Part:
     mesh = object_mesh(obj, index, scene)
     modelview = view @ transform.model_matrix(obj.translate, obj.rotate, obj.scale)
-    nmat = transform.normal_matrix(modelview)
-    eye = transform.transform_points(modelview, mesh.positions)
-    clip = np.hstack((eye, np.ones((len(eye), 1)))) @ proj.T
-    p = mesh.positions[mesh.faces]
-    flip = (obj.front_face == "cw") != (np.linalg.det(modelview[:3, :3]) < 0)
-    face_normals = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ nmat.T) * (-1.0 if flip else 1.0)
-    front = _front_faces(clip, mesh.faces, obj.front_face == "cw")
-    keep = {"none": np.ones_like(front), "back": front, "front": ~front}[scene.render.cull]
+    clockwise = obj.front_face == "cw"
+    flip = clockwise != (np.linalg.det(modelview[:3, :3]) < 0)   # the face normal points out of front faces
+    eye, clip, normals, face_normals, front = object_geometry(
+        mesh.positions, mesh.normals, mesh.faces, modelview, proj, -1.0 if flip else 1.0, clockwise)
+    cull = scene.render.cull
+    keep = None if cull == "none" else (front if cull == "back" else ~front)
     two_side = scene.light_model.two_side
     colors = mesh.colors if (obj.vertex_colors and mesh.colors is not None) else np.zeros((0, 3))
     material = lighting.pack_material(obj.material)
     back_material = lighting.pack_material(obj.back_material or obj.material) if two_side else material
-    return _Part(clip=clip, eye=eye, normals=_unit(mesh.normals @ nmat.T), faces=mesh.faces[keep],
-                 face_normals=face_normals[keep], back=(~front[keep]) & two_side,
-                 colors=np.ascontiguousarray(colors, dtype=np.float64),
+    pick = (lambda a: a) if keep is None else (lambda a: a[keep])
+    back = ~pick(front) & two_side
+    return _Part(clip=clip, eye=eye, normals=normals, faces=pick(mesh.faces), face_normals=pick(face_normals),
+                 back=back, colors=np.ascontiguousarray(colors, dtype=np.float64),
                  material=material, back_material=back_material)
 
 
@@ -135,7 +124,10 @@ class _Frame:
         self.scene = scene
         self.lights = lighting.pack_lights(scene.lights, view)
         self.ambient = np.asarray(scene.light_model.ambient, dtype=np.float64)
-        self.features = features if features is not None else make_plan(scene).features
+        if features is None:
+            self.features = make_plan(scene).features
+        else:   # an explicit variant (the general path in tests); the scene's options still hold
+            self.features = (features & ~plan.CHOICES) | plan.scene_choices(scene)
 
     def light(self, normals, points, material, colors):
         out = np.empty((len(normals), 3))
@@ -209,8 +201,7 @@ def _lines(parts, scene, stats, depth=None):
     from scanshade.raster.lines import draw_lines, triangle_edges
 
     r = scene.render
-    color = np.empty((r.height, r.width, 3), np.float32)
-    color[:] = r.background
+    color = _background(scene)
     for part in parts:
         a, b = triangle_edges(part.faces)
         p0, p1 = clip_segments(part.clip[a], part.clip[b], r.width, r.height)
@@ -219,11 +210,19 @@ def _lines(parts, scene, stats, depth=None):
         stats.fragments += draw_lines((e0[:, 0] + 1) * sx, (e0[:, 1] + 1) * sy, (e0[:, 2] + 1) * 0.5,
                                       (e1[:, 0] + 1) * sx, (e1[:, 1] + 1) * sy, (e1[:, 2] + 1) * 0.5,
                                       color, depth if depth is not None else np.ones((1, 1), np.float32),
-                                      np.asarray(r.line_color, dtype=np.float64), depth is not None)
+                                      np.clip(np.asarray(r.line_color, dtype=np.float64), 0.0, 1.0), depth is not None)
     return color
 
 
-def _fill(items, scene, stats, *, perspective, offset_factor=0.0):
+def _background(scene) -> np.ndarray:
+    """A frame cleared to the background (glClearColor clamps to 0..1)."""
+    r = scene.render
+    frame = np.empty((r.height, r.width, 3), np.float32)
+    frame[:] = np.clip(r.background, 0.0, 1.0)
+    return frame
+
+
+def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None):
     r = scene.render
     pos, attrs, faces = _concat(items)
     stats.triangles += len(faces)
@@ -234,30 +233,48 @@ def _fill(items, scene, stats, *, perspective, offset_factor=0.0):
     stats.clipped_triangles += len(tris)
     depth, attr_buf, id_buf, fragments = rasterize(
         xs, ys, zs, iws, attrs, tris, src.astype(np.int32), width=r.width, height=r.height,
-        perspective=perspective, offset_factor=offset_factor)
+        perspective=perspective, offset_factor=offset_factor, attr_buf=attr_buf)
     stats.add("raster", t)
     stats.fragments += fragments
     return depth, attr_buf, id_buf
 
 
-def _resolve(mode, parts, frame, attr_buf, id_buf, face_colors, stats):
-    r = frame.scene.render
-    color = np.empty((r.height, r.width, 3), np.float32)
-    color[:] = r.background
-    covered = id_buf >= 0
+def _shade_phong(parts, frame, attr_buf, id_buf, stats):
+    color = _background(frame.scene)
     t = time.perf_counter()
-    if mode == "gouraud":
-        color[covered] = attr_buf[covered]
-    elif mode == "phong":
-        materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
-        face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
-        out = np.zeros((r.height, r.width, 3))
-        call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
-                     np.vstack([p.face_normals for p in parts]), materials, frame.lights, frame.ambient,
-                     frame.features, out)
-        color[covered] = out[covered]
-    else:
-        color[covered] = face_colors[id_buf[covered]]
+    materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
+    face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
+    call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
+                 np.vstack([p.face_normals for p in parts]), materials, frame.lights, frame.ambient,
+                 frame.features, color)
+    stats.add("shade", t)
+    return color
+
+
+def _lit_or_unlit(mode, parts, scene, view, features, stats):
+    """The filled modes: returns the frame in window order (row 0 at the bottom)."""
+    r = scene.render
+    t = time.perf_counter()
+    frame = _Frame(scene, view, features)
+    perspective = r.interpolation == "perspective"
+    if mode == "gouraud":   # the attribute buffer is the frame: interpolated colors over the background
+        items = [_gouraud(p, frame) for p in parts]
+        stats.add("shade", t)
+        _, color, _ = _fill(items, scene, stats, perspective=perspective, attr_buf=_background(scene))
+        return color
+    if mode == "phong":
+        items = [(p.clip, _phong_attributes(p), p.faces) for p in parts]
+        stats.add("shade", t)
+        _, attr_buf, id_buf = _fill(items, scene, stats, perspective=perspective)
+        return _shade_phong(parts, frame, attr_buf, id_buf, stats)
+    colors = [_flat_colors(p, frame) if mode == "flat" else _unlit_colors(p) for p in parts]
+    face_colors = np.vstack(colors) if colors else np.zeros((0, 3))
+    items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+    t = stats.add("shade", t)
+    _, _, id_buf = _fill(items, scene, stats, perspective=perspective)
+    t = time.perf_counter()
+    color = _background(scene)
+    paint_faces(id_buf, np.ascontiguousarray(face_colors, dtype=np.float32), color)
     stats.add("shade", t)
     return color
 
@@ -284,20 +301,8 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
         color = _lines(parts, scene, stats, depth)
         stats.add("raster", t)
     else:
-        frame = _Frame(scene, view, features)
-        face_colors = None
-        if mode == "gouraud":
-            items = [_gouraud(p, frame) for p in parts]
-        elif mode == "phong":
-            items = [(p.clip, _phong_attributes(p), p.faces) for p in parts]
-        else:
-            colors = [_flat_colors(p, frame) if mode == "flat" else _unlit_colors(p) for p in parts]
-            face_colors = np.vstack(colors).astype(np.float32) if colors else np.zeros((0, 3), np.float32)
-            items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
-        t = stats.add("shade", t)
-        _, attr_buf, id_buf = _fill(items, scene, stats, perspective=r.interpolation == "perspective")
-        color = _resolve(mode, parts, frame, attr_buf, id_buf, face_colors, stats)
-    return np.ascontiguousarray(np.clip(color[::-1], 0.0, 1.0), dtype=np.float32)
+        color = _lit_or_unlit(mode, parts, scene, view, features, stats)
+    return np.ascontiguousarray(color[::-1])
 
 
 def with_overrides(scene, *, shading=None, specular=None, size=None):

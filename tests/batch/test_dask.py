@@ -42,12 +42,15 @@ def test_the_material_table_on_dask_is_byte_identical_to_a_local_run(tmp_path, c
 
 def test_a_broken_scene_fails_alone_on_the_cluster_too(tmp_path, cli, scheduler):
     good = tiny_scene(tmp_path / "good.toml")
+    # The scene loads (its mesh file is readable); the mesh fails to parse on the worker.
+    (tmp_path / "bad.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n")
     broken = tmp_path / "broken.toml"
-    broken.write_text("[[object]]\nmesh = 'teapot'\ntexture = 'wood.png'\n")   # loads, then is refused
+    broken.write_text('[[object]]\nmesh = "bad.ply"\n')
     result = cli("batch", good, broken, "-o", tmp_path / "out", "--scheduler", scheduler)
     assert result.exit_code == 1
     assert "1 done, 0 skipped, 1 failed" in result.stdout
-    assert f"scanshade: failed: {broken}" in result.stderr
+    assert f"scanshade: failed: {broken}: [object.0] mesh:" in result.stderr
+    assert "cannot be read as a mesh" in result.stderr
 
 
 def test_an_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, cli, monkeypatch):

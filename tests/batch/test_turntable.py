@@ -69,6 +69,7 @@ def test_mp4_without_the_ffmpeg_plugin_says_what_to_install(tmp_path, cli):
 @pytest.mark.skipif(not has_mp4(), reason="MP4 needs imageio's ffmpeg plugin: pip install imageio[ffmpeg]")
 def test_mp4_with_the_ffmpeg_plugin(tmp_path, cli):
     out = tmp_path / "spin.mp4"
-    result = cli("render", tiny_scene(tmp_path / "s.toml"), "--turntable", 3, "--size", "32x24", "-o", out)
+    result = cli("render", tiny_scene(tmp_path / "s.toml"), "--turntable", 3, "--size", "33x25", "-o", out)
     assert result.exit_code == 0, result.output
-    assert iio.imread(out, index=None, plugin="FFMPEG").shape[0] == 3
+    # H.264 needs even sides: odd ones gain a repeated last row and column.
+    assert iio.imread(out, index=None, plugin="FFMPEG").shape == (3, 26, 34, 3)

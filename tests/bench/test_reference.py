@@ -156,3 +156,29 @@ def test_teapot_hits_agree_with_a_fine_tessellation_within_its_chord_error(teapo
     offset = np.abs(np.einsum("ij,ij->i", p_exact - p_tess, normals))
     assert (offset <= 1.5 * chord[tess.face[same]] + 1e-12).all()
     assert np.linalg.norm(p_exact - p_tess, axis=1).max() > 1e-6   # the comparison is not vacuous
+
+
+def test_torus_pixels_are_the_hand_computed_color():
+    # Ortho, looking down -z at the torus in the x-y plane: the ray through (x, y) at distance
+    # rho = hypot(x, y) from the axis meets the tube at z = sqrt(r^2 - (rho - R)^2), with the
+    # normal ((rho - R) x / rho, (rho - R) y / rho, z) / r.
+    scene = scene_from_dict({
+        "render": {"width": 40, "height": 40},
+        "camera": {"eye": [0, 0, 5], "projection": "ortho", "ortho": [-2, 2, -2, 2]},
+        "light_model": {"ambient": [GLOBAL] * 3},
+        "light": [{"position": [*LIGHT, 0.0]}],
+        "object": [{"mesh": {"primitive": "torus", "inner": 0.25, "outer": 1.0},
+                    "material": {"ambient": list(AMBIENT), "diffuse": list(DIFFUSE),
+                                 "specular": list(SPECULAR), "shininess": SHININESS}}],
+    }, "test.toml", Path("."))
+    image = ref.reference_image(scene)
+    y = 0.05                      # image row 19 is window row 20, whose centers are at y = 0.05
+    for column in (29, 30, 31):   # centers at x = -2 + 0.1 (column + 0.5): 0.95, 1.05, 1.15
+        x = -2 + 0.1 * (column + 0.5)
+        rho = math.hypot(x, y)
+        t = rho - 1.0
+        z = math.sqrt(0.25 ** 2 - t * t)
+        normal = (t * x / rho / 0.25, t * y / rho / 0.25, z / 0.25)
+        np.testing.assert_allclose(image.normals[19, column], normal, atol=1e-9)
+        np.testing.assert_allclose(image.color[19, column], hand_color(normal), atol=1e-6)
+    assert not image.covered[19, 20]   # the hole

@@ -137,6 +137,8 @@ def cover_once(fixed, tris, width, height):
     fixed = np.asarray(fixed, dtype=np.int64)
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     n = len(tris)
+    if n == 0:
+        return np.zeros((height, width), bool), 0
     own = fixed[tris.reshape(-1)]
     z = np.repeat(1.0 - (np.arange(n) + 1.0) / (n + 2.0), 3)
     _, _, ids, frags = raster_fixed(own, np.arange(3 * n).reshape(-1, 3), width, height, z=z)

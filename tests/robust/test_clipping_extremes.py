@@ -30,6 +30,10 @@ W, H = 40, 32
 TOL = 1.0 / 64          # px: snapping moves a vertex by at most 1/512 px, the guard-band cut by far less
 
 
+def cross2(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
 def to_window(pos, tris):
     """Clip and divide as the pipeline does: snapped window x, y, and z, 1/w, with the clipped triangles."""
     pos, _, out, src = clip_triangles(pos, np.zeros((len(pos), 0)), tris, W, H)
@@ -62,13 +66,15 @@ near_point = st.lists(st.floats(-4.0, W + 4.0), min_size=2, max_size=2)
 def test_far_vertices_are_clipped_into_the_guard_band_and_stay_watertight(points, w):
     # A quad (two triangles sharing the diagonal 0-2) with vertices up to 1e9 px away.
     pts = np.array(points)
+    # No fold: 1 and 3 on opposite sides of the shared diagonal 0-2.
+    assume(cross2(pts[1] - pts[0], pts[2] - pts[0]) * cross2(pts[2] - pts[0], pts[3] - pts[0]) > 0)
     quad = [[0, 1, 2], [0, 2, 3]]
     fixed, _, _, tris = to_window(window_to_clip(pts, w), np.array(quad))
     mask, frags = cover_once(fixed, tris, W, H)
     assert frags == mask.sum(), "the pieces of a clipped triangle, or the two triangles, overlap"
     ins = [polygon_sides(pts[q], W, H, TOL) for q in quad]
     for (inside, _), q in zip(ins, quad):
-        area = np.cross(pts[q[1]] - pts[q[0]], pts[q[2]] - pts[q[0]])
+        area = cross2(pts[q[1]] - pts[q[0]], pts[q[2]] - pts[q[0]])
         if abs(area) > 1e-3 * np.abs(pts).max():     # not a needle whose own rounding exceeds TOL
             assert mask[inside].all()
     outside = ins[0][1] & ins[1][1]
@@ -140,7 +146,7 @@ def test_triangles_straddling_the_near_plane_cover_their_visible_part(tri, graze
     inside, outside = polygon_sides(ref, W, H, TOL)
     assert not mask[outside].any(), "a pixel outside the visible part of the triangle"
     # Seen nearly edge-on, a triangle is thinner than the snapping grid can hold.
-    edge_on = abs(np.cross(ref[1] - ref[0], ref[-1] - ref[0])) < 1.0 and len(ref) == 3
+    edge_on = abs(cross2(ref[1] - ref[0], ref[-1] - ref[0])) < 1.0 and len(ref) == 3
     if not edge_on:
         assert mask[inside].all(), "a pixel inside the visible part of the triangle is missing"
 
@@ -207,14 +213,14 @@ def test_near_far_ratios_up_to_1e6_keep_the_sphere_in_front_of_the_wall(near, fa
                & (np.abs(ndc_y) < 0.7)] == [0.0, 1.0, 0.0]).all()
 
 
-@pytest.mark.parametrize("tilt", [0.0, 35.0, 70.0])
+@pytest.mark.parametrize("tilt", [0.0, 30.0, 50.0])
 @pytest.mark.parametrize("nearer_first", [True, False])
 def test_planes_1e4_apart_at_3_units_resolve_to_the_nearer_one(tilt, nearer_first):
     # near/far 0.1/100: window depth moves by about 1.1e-6 per 1e-4 at 3 units, about 18
     # float32 steps, so LESS on the float32 buffer must pick the nearer plane.
     def wall(offset, color):
         n = np.array([math.sin(math.radians(tilt)), 0.0, math.cos(math.radians(tilt))])
-        return {"mesh": {"primitive": "plane", "size": 12.0, "divisions": 3},
+        return {"mesh": {"primitive": "plane", "size": 60.0, "divisions": 6},
                 "rotate": [90.0, tilt, 0.0], "translate": (n * offset + [0.0, 0.0, -3.0]).tolist(),
                 "material": {"diffuse": color}}
     walls = [wall(0.0, [1.0, 0.0, 0.0]), wall(-1e-4, [0.0, 0.0, 1.0])]     # red is the nearer

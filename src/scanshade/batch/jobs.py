@@ -229,6 +229,10 @@ def render_task(task: Task, threads: int | None = None) -> tuple[bool, bytes | s
 
 def _start_worker(threads: int) -> None:
     """Pool initializer: the thread count, before Numba loads."""
+    import signal
+
+    # Ctrl-C is the parent's to handle: it cancels what is queued and keeps what is done.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     _limit_threads(threads)   # also right when something imported Numba before us
 
@@ -304,7 +308,7 @@ def _run_dask(todo: Sequence[Job], address: str) -> Iterator[Outcome]:
         warm(warm_tasks(todo))
         futures = client.map(_dask_task, [job.task() for job in todo], pure=False)
         index = {future.key: i for i, future in enumerate(futures)}
-        for future in dask_completed(futures):
+        for future in dask_completed(futures, loop=client.loop):
             yield (index[future.key], *_future_outcome(future))
     finally:
         client.close()

@@ -65,6 +65,12 @@ def _write_gif(path: Path, frames: list[np.ndarray]) -> None:
     write_atomic(path, data)
 
 
+def _even(frames: np.ndarray) -> np.ndarray:
+    """H.264 in 4:2:0 needs even sides: repeat the last row or column rather than rescale."""
+    _, h, w, _ = frames.shape
+    return np.pad(frames, ((0, 0), (0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+
+
 def _write_mp4(path: Path, frames: list[np.ndarray]) -> None:
     import imageio.v3 as iio
 
@@ -72,7 +78,9 @@ def _write_mp4(path: Path, frames: list[np.ndarray]) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".mp4", dir=path.parent)
     os.close(fd)
     try:
-        iio.imwrite(tmp, np.stack(frames), plugin="FFMPEG", fps=FPS, macro_block_size=1)
+        iio.imwrite(tmp, _even(np.stack(frames)), plugin="FFMPEG", fps=FPS, macro_block_size=1)
+        if os.path.getsize(tmp) == 0:   # ffmpeg reports its failures on stderr, not to the caller
+            raise OSError(f"ffmpeg wrote nothing to {path}")
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

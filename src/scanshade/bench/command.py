@@ -91,8 +91,9 @@ def _run_with_progress(scene, modes, tessellations, size, repeat):
 def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
     """Time flat, Gouraud and Phong shading and measure their error against an exact reference.
 
-    SCENE's first object is measured (a sphere, torus, plane or teapot);
-    without SCENE, a built-in sphere with a specular highlight. The
+    SCENE's first object is measured and drawn alone (a sphere, torus,
+    plane or teapot); without SCENE, a built-in sphere with a specular
+    highlight. The
     reference casts a ray through every pixel center at the exact surface
     and lights it with the same equation.
 

@@ -48,11 +48,12 @@ def plot_tradeoff(bench: dict, path, region: str = "interior") -> None:
                 markersize=4, linewidth=1.2)
         for x, y, n in points:
             ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(3, 3), fontsize=7, color=color)
-    ax.axhline(TARGET_RMSE, color="grey", linestyle="--", linewidth=0.8)
-    ax.annotate("1/255", (ax.get_xlim()[0], TARGET_RMSE), textcoords="offset points", xytext=(2, 2),
-                fontsize=7, color="grey")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ax.axhline(TARGET_RMSE, color="grey", linestyle="--", linewidth=0.8)
+    # x in axes fractions, y in data: the label stays at the left end of the line.
+    ax.text(0.01, TARGET_RMSE, "1/255", transform=ax.get_yaxis_transform(), fontsize=7, color="grey",
+            va="bottom")
     ax.set_xlabel("median time per frame (ms)")
     ax.set_ylabel(f"RMSE against the exact reference ({region} pixels)")
     w, h = bench["size"]
@@ -60,5 +61,21 @@ def plot_tradeoff(bench: dict, path, region: str = "interior") -> None:
     ax.grid(True, which="both", linewidth=0.3, alpha=0.5)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_small(fig, path)
     plt.close(fig)
+
+
+def save_small(fig, path) -> None:
+    """A PNG of a few dozen colors: a line plot needs no more, and the file is a quarter the size."""
+    import io
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    try:
+        from PIL import Image   # matplotlib's own dependency
+    except ImportError:
+        with open(path, "wb") as out:
+            out.write(buffer.getvalue())
+        return
+    image = Image.open(buffer).convert("RGB")
+    image.quantize(colors=64, method=Image.Quantize.MEDIANCUT).save(path, format="PNG", optimize=True)

@@ -17,8 +17,8 @@ Rays are parametrized from the near plane (s = 0) to the far plane
 the visible one, lit like the renderer lights it: the outward normal, or
 for a two-sided back face the normal negated and the back material.
 
-Everything is vectorized over rays; the only loops run over Newton
-iterations and over the 3 x 3 neighbours of a pixel.
+Everything is vectorized over rays: the Python loops run over Newton
+iterations, the 3 x 3 neighbours of a pixel and the teapot's passes.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from scanshade.errors import ScanshadeError
 from scanshade.geometry import transform
 from scanshade.geometry.primitives import teapot, teapot_control_patches
@@ -79,8 +80,8 @@ class Reference:
     (largest channel), 0 off the object; points, normals: (H, W, 3) eye
     space, the normal as lit (negated on a two-sided back face), NaN off
     the object; edges: (H, W) bool, the discontinuities inside the outline
-    (see discontinuities). detail holds per-pixel extras: the teapot's patch, u, v and
-    the distance s along the ray from the near plane, in object units.
+    (see discontinuities). detail holds the teapot's per-pixel patch, u, v
+    and distance s along the ray from the near plane, in object units.
     """
 
     color: np.ndarray

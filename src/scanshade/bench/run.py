@@ -1,10 +1,12 @@
 """The benchmark itself: every mode at every tessellation, timed and measured.
 
-For each shading variant and tessellation the scene is rendered once to
-warm up (the first render of a variant also pays for compiling, or loading
-from Numba's cache, its kernels: that difference is reported on its own),
-once more on a contrasting background to learn the render's coverage, and
-then `repeat` times under RenderStats; the median, min and max of each
+First each shading variant renders once at the coarsest tessellation,
+before anything else has run its kernels: that render pays for compiling
+them (or loading them from Numba's cache), and its excess over the same
+render's median is reported on its own, never mixed into the timings.
+Then for each variant and tessellation the scene is rendered once to warm
+up, once more on a contrasting background to learn the render's coverage,
+and `repeat` times under RenderStats; the median, min and max of each
 stage are kept. The error comes from the warm-up image: rendering is
 deterministic, so every run draws the same pixels.
 
@@ -125,8 +127,8 @@ def measure(scene, reference, repeat: int) -> dict:
 
 
 def bench_steps(modes, tessellations) -> int:
-    """How many steps run_bench reports (the reference, then one per variant and tessellation)."""
-    return 1 + len(variants(modes)) * len(tessellations)
+    """How many steps run_bench reports: first calls, the reference, each variant and tessellation."""
+    return 2 + len(variants(modes)) * len(tessellations)
 
 
 def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=None,
@@ -139,6 +141,10 @@ def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=N
     step = on_step or (lambda label: None)
     scene = measured_scene(scene, size)
     kind = measured_kind(scene)
+    coarsest = min(tessellations)
+    step("first calls")
+    # Before anything else runs its kernels: each variant's first render, compile (or cache load) included.
+    first = {v.name: _timed(shaded(tessellated(scene, coarsest), v))[2] for v in variants(modes)}
     step("reference")
     reference = reference_image(scene)
     results, compile_s = [], {}
@@ -147,8 +153,8 @@ def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=N
             step(f"{variant.name} N={n}")
             row = {"mode": variant.name, "tessellation": n,
                    **measure(shaded(tessellated(scene, n), variant), reference, repeat)}
-            if variant.name not in compile_s:   # the variant's first render: its kernels' first call
-                compile_s[variant.name] = max(row["warmup_seconds"] - row["seconds"]["total"]["median"], 0.0)
+            if n == coarsest:
+                compile_s[variant.name] = max(first[variant.name] - row["seconds"]["total"]["median"], 0.0)
             results.append(row)
     return {
         "scene": Path(scene.source).name,
@@ -189,6 +195,7 @@ def machine() -> dict:
             "numpy": np.__version__, "numba": numba.__version__}
     try:
         info["memory_gb"] = round(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30, 1)
+        info["load_average"] = round(os.getloadavg()[0], 2)   # other work on the machine skews timings
     except (ValueError, OSError, AttributeError):
         pass
     return info

@@ -27,6 +27,7 @@ GLOBAL_AMBIENT = 128    # the light model's ambient is non-zero
 LIGHT_AMBIENT = 256     # some light has a non-zero ambient
 
 ALL_FEATURES = 511      # the general path: every term computed
+CHOICES = LOCAL_VIEWER | REFLECTION   # not effects but options: even the general path follows the scene
 FEATURE_NAMES = {
     LOCAL_LIGHTS: "local lights", ATTENUATION: "attenuation", SPOT: "spotlights", SPECULAR: "specular",
     LOCAL_VIEWER: "local viewer", REFLECTION: "reflection-vector specular", EMISSION: "emission",
@@ -73,6 +74,17 @@ class EffectPlan:
     def variant(self) -> str:
         on = [name for bit, name in FEATURE_NAMES.items() if self.features & bit]
         return f"features={self.features:#05x} ({', '.join(on) or 'diffuse only'})"
+
+
+def scene_choices(scene) -> int:
+    """The option bits the scene chose, whatever else is on."""
+    return ((LOCAL_VIEWER if scene.light_model.local_viewer else 0)
+            | (REFLECTION if scene.render.specular == "phong" else 0))
+
+
+def general_features(scene) -> int:
+    """The general path's bits: every effect computed, the scene's options kept."""
+    return (ALL_FEATURES & ~CHOICES) | scene_choices(scene)
 
 
 def make_plan(scene) -> EffectPlan:
