@@ -1,0 +1,222 @@
+"""scanshade against Mesa's software OpenGL, side by side in one run.
+
+    python benchmarks/bench_opengl.py [--frames 50] [--json results.json]
+
+For each case (a scene at a size) it times, as the median of --frames
+frames after a warm-up:
+- scanshade gouraud and phong, in this process (kernels compiled and
+  cached before timing; the frame includes geometry, raster and shading);
+- Mesa's llvmpipe with 1 and 2 threads (LP_NUM_THREADS) and softpipe
+  (GALLIUM_DRIVER=softpipe), each in a process of its own, drawing the
+  same mesh arrays from vertex buffer objects with fixed-function lighting
+  (GL_SMOOTH, the equivalent of gouraud): glClear, one glDrawElements per
+  object, glFinish.
+It prints a Markdown table with the ratios scanshade / llvmpipe (2 threads).
+Needs libosmesa6 and libglu1-mesa (Debian) and PyOpenGL (the `reference` extra).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "reference"))
+
+SPHERE_200K = {
+    "render": {"width": 1920, "height": 1080},
+    "camera": {"eye": [0.0, 0.0, 3.2]},
+    "light": [{"position": [1.0, 1.0, 2.0, 0.0]},
+              {"position": [-2.0, 1.0, 2.0, 1.0], "diffuse": [0.3, 0.3, 0.6], "specular": [0.5, 0.5, 0.5]}],
+    "object": [{"mesh": {"primitive": "sphere", "slices": 448, "stacks": 224}, "material": "chrome"}],
+}
+CASES = [("teapot", (640, 480)), ("teapot", (1920, 1080)), ("sphere 200k, 2 lights", (1920, 1080))]
+
+
+def load_case(name):
+    import scanshade
+    from scanshade.scene.load import scene_from_dict
+
+    if name == "teapot":
+        return scanshade.load_scene(ROOT / "scenes" / "teapot.toml")
+    return scene_from_dict(SPHERE_200K, "sphere_200k.toml", ROOT)
+
+
+def median_ms(draw, frames):
+    draw()
+    draw()
+    times = []
+    for _ in range(frames):
+        t = time.perf_counter()
+        draw()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times) * 1e3)
+
+
+def time_scanshade(frames):
+    import dataclasses
+
+    import scanshade
+
+    out = {}
+    for name, size in CASES:
+        scene = load_case(name)
+        for mode in ("gouraud", "phong"):
+            s = dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading=mode,
+                                                                        width=size[0], height=size[1]))
+            out[f"{name} {size[0]}x{size[1]} {mode}"] = median_ms(lambda: scanshade.render(s), frames)
+    return out
+
+
+def time_mesa(frames):
+    """Runs in a worker process whose environment chose the Mesa driver and threads."""
+    import gl_reference as ref
+
+    problem = ref.unavailable()
+    if problem:
+        raise SystemExit(f"OpenGL reference unavailable: {problem}")
+    GL, GLU, osmesa = ref._gl
+    out = {}
+    for name, size in CASES:
+        scene = load_case(name)
+        out[f"{name} {size[0]}x{size[1]} gouraud"] = median_ms(_mesa_frame(GL, GLU, osmesa, scene, size), frames)
+    return out
+
+
+def _mesa_frame(GL, GLU, osmesa, scene, size):
+    import gl_reference as ref
+    from scanshade.pipeline import object_mesh
+
+    width, height = size
+    buffer = np.zeros((height, width, 4), np.uint8)
+    ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
+    osmesa.OSMesaMakeCurrent(ctx, buffer, GL.GL_UNSIGNED_BYTE, width, height)
+    GL.glViewport(0, 0, width, height)
+    GL.glEnable(GL.GL_DEPTH_TEST)
+    GL.glClearColor(*[float(c) for c in scene.render.background], 0.0)
+    GL.glMatrixMode(GL.GL_PROJECTION)
+    cam = scene.camera
+    if cam.projection == "ortho":
+        GL.glOrtho(*[float(x) for x in cam.ortho], float(cam.near), float(cam.far))
+    else:
+        GLU.gluPerspective(float(cam.fov_y), width / height, float(cam.near), float(cam.far))
+    GL.glMatrixMode(GL.GL_MODELVIEW)
+    for i, light in enumerate(scene.lights):
+        if light.space == "eye":
+            ref._set_light(GL, i, light)
+    GLU.gluLookAt(*[float(x) for x in (*cam.eye, *cam.target, *cam.up)])
+    for i, light in enumerate(scene.lights):
+        if light.space == "world":
+            ref._set_light(GL, i, light)
+    GL.glLightModelfv(GL.GL_LIGHT_MODEL_AMBIENT, ref._rgba(scene.light_model.ambient))
+    GL.glEnable(GL.GL_LIGHTING)
+    GL.glEnable(GL.GL_NORMALIZE)
+    GL.glShadeModel(GL.GL_SMOOTH)
+    draws = []
+    for index, obj in enumerate(scene.objects):
+        mesh = object_mesh(obj, index, scene)
+        vbo, ibo = GL.glGenBuffers(2)
+        interleaved = np.ascontiguousarray(np.hstack((mesh.positions, mesh.normals)), dtype=np.float32)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, interleaved.nbytes, interleaved, GL.GL_STATIC_DRAW)
+        faces = np.ascontiguousarray(mesh.faces, dtype=np.uint32)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, ibo)
+        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, faces.nbytes, faces, GL.GL_STATIC_DRAW)
+        draws.append((obj, vbo, ibo, faces.size))
+
+    def frame():
+        GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+        for obj, vbo, ibo, count in draws:
+            GL.glPushMatrix()
+            ref._model_transform(GL, obj)
+            ref._set_material(GL, GL.GL_FRONT_AND_BACK, obj.material)
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
+            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, ibo)
+            GL.glEnableClientState(GL.GL_VERTEX_ARRAY)
+            GL.glEnableClientState(GL.GL_NORMAL_ARRAY)
+            GL.glVertexPointer(3, GL.GL_FLOAT, 24, None)
+            GL.glNormalPointer(GL.GL_FLOAT, 24, ctypes.c_void_p(12))
+            GL.glDrawElements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, None)
+            GL.glPopMatrix()
+        GL.glFinish()
+
+    frame.keep_alive = (buffer, ctx)   # OSMesa draws into `buffer` through a raw pointer
+    return frame
+
+
+MESA_CONFIGS = {
+    "llvmpipe 1 thread": {"LP_NUM_THREADS": "1"},
+    "llvmpipe 2 threads": {"LP_NUM_THREADS": "2"},
+    "softpipe": {"GALLIUM_DRIVER": "softpipe"},
+}
+
+
+def run_worker(config, frames):
+    env = dict(os.environ, PYOPENGL_PLATFORM="osmesa", **MESA_CONFIGS[config])
+    out = subprocess.run([sys.executable, __file__, "--worker", "--frames", str(frames)], env=env,
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        return {"error": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "failed"}
+    return json.loads(out.stdout)
+
+
+def machine():
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}, "
+            f"numpy {np.__version__}, NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}")
+
+
+def table(results):
+    mesa_ref = results.get("llvmpipe 2 threads", {})
+    rows = ["| case | scanshade gouraud | scanshade phong | llvmpipe 1 thr | llvmpipe 2 thr | softpipe "
+            "| gouraud / llvmpipe 2 | phong / llvmpipe 2 gouraud |", "|---" * 8 + "|"]
+    for name, size in CASES:
+        key = f"{name} {size[0]}x{size[1]}"
+        g, p = results["scanshade"][f"{key} gouraud"], results["scanshade"][f"{key} phong"]
+        mesa = [results.get(c, {}).get(f"{key} gouraud") for c in MESA_CONFIGS]
+        ref = mesa_ref.get(f"{key} gouraud")
+        fmt = lambda v: f"{v:.1f} ms" if isinstance(v, float) else "n/a"
+        ratio = lambda v: f"{v / ref:.2f}x" if ref else "n/a"
+        rows.append(f"| {key} | {fmt(g)} | {fmt(p)} | " + " | ".join(fmt(m) for m in mesa)
+                    + f" | {ratio(g)} | {ratio(p)} |")
+    return "\n".join(rows)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=50)
+    parser.add_argument("--json", type=Path)
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        print(json.dumps(time_mesa(args.frames)))
+        return
+    results = {"machine": machine(), "frames": args.frames, "scanshade": time_scanshade(args.frames)}
+    for config in MESA_CONFIGS:
+        results[config] = run_worker(config, args.frames)
+    print(f"machine: {results['machine']}\nmedian of {args.frames} frames\n")
+    print(table(results))
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()
