@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-boundscheck gallery clean
+.PHONY: demo test test-boundscheck test-reference gallery clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,14 +20,20 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# The rasterizer and clipping tests again with bounds checks, in an empty kernel cache.
+# The rasterizer, clipping and robustness (fuzz) tests again with bounds checks, in an
+# empty kernel cache; tests/raster holds the probe that proves the checks are on.
 test-boundscheck: $(STAMP)
 	cache=$$(mktemp -d) && NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=$$cache \
-	  $(BIN)/python -m pytest -q tests/raster tests/geometry/test_clip.py; \
+	  $(BIN)/python -m pytest -q tests/raster tests/robust $(wildcard tests/geometry/test_clip.py); \
 	  status=$$?; rm -rf $$cache; exit $$status
 
 clean:
 	rm -rf $(VENV) teapot.png
+
+# scanshade against OpenGL itself (Mesa's OSMesa); .ci/install-reference installs the system libraries.
+test-reference: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[reference]'
+	$(BIN)/python -m pytest -q -rs tests/reference
 
 # The README's gallery: every example scene in every mode.
 gallery: $(STAMP)

@@ -1,14 +1,16 @@
 """Images per second for the material table at 256x256: one job against all cores.
 
-    python benchmarks/bench_batch.py              # the table 4 times over: 40 images per run
-    python benchmarks/bench_batch.py --repeat 1   # one pass, to check the script
+    python benchmarks/bench_batch.py                         # the table 8 times over: 80 images a run
+    python benchmarks/bench_batch.py --repeat 1 --trials 1   # one quick pass, to check the script
 
 Each run renders the table (every preset on the standard sphere, Phong
 shading) `repeat` times into a fresh folder with --force semantics, and
 times the whole batch as a user sees it: for the pool that includes
 spawning the workers and their loading the kernels from the disk cache.
 The kernels are compiled before the first timed run, so no run pays for
-compilation. Prints a Markdown table for README_batch.md.
+compilation. Each configuration runs `trials` times and the fastest
+counts: on a shared machine the others only add noise. Prints a
+Markdown table for README_batch.md.
 
 The imports of scanshade are inside main(): the pool's workers are
 spawned, and a spawned worker imports this file again; it must be able to
@@ -49,7 +51,8 @@ def timed_run(workers: int, repeat: int, size: tuple[int, int]) -> tuple[int, fl
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=4, help="passes over the table per run")
+    parser.add_argument("--repeat", type=int, default=8, help="passes over the table per run")
+    parser.add_argument("--trials", type=int, default=3, help="runs per configuration; the fastest counts")
     parser.add_argument("--size", type=int, default=256, help="image width and height")
     args = parser.parse_args()
 
@@ -60,10 +63,11 @@ def main() -> None:
     warm(warm_tasks(jobs_for(Path("."), 1, size)))   # compile (or load) every kernel variant first
     rows = []
     for workers in sorted({1, cores}):
-        images, seconds, engine = timed_run(workers, args.repeat, size)
+        runs = [timed_run(workers, args.repeat, size) for _ in range(args.trials)]
+        images, seconds, engine = min(runs, key=lambda run: run[1])
         rows.append((engine, images, seconds, images / seconds))
     print(f"{platform.processor() or platform.machine()}, {cores} cores, Python {platform.python_version()}")
-    print(f"material table at {size[0]}x{size[1]}, phong, {args.repeat} passes\n")
+    print(f"material table at {size[0]}x{size[1]}, phong, {args.repeat} passes, best of {args.trials}\n")
     print("| engine | images | seconds | images/s |")
     print("|---|---:|---:|---:|")
     for engine, images, seconds, rate in rows:

@@ -39,15 +39,17 @@ SPHERE_200K = {
               {"position": [-2.0, 1.0, 2.0, 1.0], "diffuse": [0.3, 0.3, 0.6], "specular": [0.5, 0.5, 0.5]}],
     "object": [{"mesh": {"primitive": "sphere", "slices": 448, "stacks": 224}, "material": "chrome"}],
 }
-CASES = [("teapot", (640, 480)), ("teapot", (1920, 1080)), ("sphere 200k, 2 lights", (1920, 1080))]
+SCENES = ("teapot", "diffuse_spheres", "specular_grid", "two_lights", "desk_lamp")
+CASES = [(name, size) for name in SCENES for size in ((640, 480), (1920, 1080))]
+CASES.append(("sphere 200k, 2 lights", (1920, 1080)))
 
 
 def load_case(name):
     import scanshade
     from scanshade.scene.load import scene_from_dict
 
-    if name == "teapot":
-        return scanshade.load_scene(ROOT / "scenes" / "teapot.toml")
+    if name in SCENES:
+        return scanshade.load_scene(ROOT / "scenes" / f"{name}.toml")
     return scene_from_dict(SPHERE_200K, "sphere_200k.toml", ROOT)
 
 
@@ -118,6 +120,8 @@ def _mesa_frame(GL, GLU, osmesa, scene, size):
         if light.space == "world":
             ref._set_light(GL, i, light)
     GL.glLightModelfv(GL.GL_LIGHT_MODEL_AMBIENT, ref._rgba(scene.light_model.ambient))
+    GL.glLightModeli(GL.GL_LIGHT_MODEL_LOCAL_VIEWER, int(scene.light_model.local_viewer))
+    GL.glLightModeli(GL.GL_LIGHT_MODEL_TWO_SIDE, int(scene.light_model.two_side))
     GL.glEnable(GL.GL_LIGHTING)
     GL.glEnable(GL.GL_NORMALIZE)
     GL.glShadeModel(GL.GL_SMOOTH)

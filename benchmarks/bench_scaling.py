@@ -7,11 +7,12 @@ Triangles: the built-in benchmark sphere at a fixed 640x480, tessellated
 from about 1e2 to 1e6 triangles. Pixels: the same sphere at a fixed
 tessellation (N = 64, 3,968 triangles) from 160x120 to 2560x1920; the
 sphere covers the same fraction of every image. Each point is the median
-of `repeat` renders after a warm-up, per stage.
+of `repeat` renders after a warm-up, per stage, timed in shuffled rounds
+over all the points of a sweep (as scanshade.bench.run does).
 
 Two fits summarize each curve: the slope of log(time) against log(count)
-over the upper half of the range (1 = linear, below 1 = a fixed cost
-still dominates), and the least-squares line time = fixed + per_unit *
+over the last decade of the range (1 = linear, below 1 = a fixed cost
+still shows), and the least-squares line time = fixed + per_unit *
 count over all points. Writes scaling.json and scaling.png next to this
 file and prints Markdown tables for README.md.
 """
@@ -19,9 +20,8 @@ file and prints Markdown tables for README.md.
 from __future__ import annotations
 
 import argparse
-import statistics
+import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -36,42 +36,34 @@ FIXED_N = 64
 FIXED_SIZE = (640, 480)
 
 
-def timed(scene, repeat):
-    """Median wall time and median per stage of `repeat` renders after one warm-up; triangles drawn."""
+def sweep(base, points, repeat, label):
+    """Time every mode at every (tessellation, size) point: a warm-up each, then shuffled rounds."""
+    from scanshade.bench.run import Variant, measured_scene, shaded, tessellated, timing_rounds
     from scanshade.pipeline import RenderStats, render
 
-    render(scene)
-    totals, stages, triangles = [], {s: [] for s in STAGES}, 0
-    for _ in range(repeat):
-        stats = RenderStats()
-        t0 = time.perf_counter()
-        render(scene, stats=stats)
-        totals.append(time.perf_counter() - t0)
-        for s in STAGES:
-            stages[s].append(stats.seconds.get(s, 0.0))
-        triangles = stats.triangles
-    return {"total": statistics.median(totals), "min": min(totals), "max": max(totals),
-            **{s: statistics.median(v) for s, v in stages.items()}, "triangles": triangles}
-
-
-def sweep(base, points, repeat, label):
-    """Time every mode at every (tessellation, size) point."""
-    from scanshade.bench.run import Variant, measured_scene, shaded, tessellated
-
-    rows = []
+    scenes, triangles = {}, {}
     for mode in MODES:
         for n, size in points:
-            scene = shaded(tessellated(measured_scene(base, size), n), Variant(mode, mode))
-            print(f"  {label}: {mode} N={n} {size[0]}x{size[1]}", file=sys.stderr, flush=True)
-            rows.append({"mode": mode, "tessellation": n, "width": size[0], "height": size[1],
-                         "pixels": size[0] * size[1], **timed(scene, repeat)})
+            key = (mode, n, size)
+            scenes[key] = shaded(tessellated(measured_scene(base, size), n), Variant(mode, mode))
+            print(f"  {label}: warm-up {mode} N={n} {size[0]}x{size[1]}", file=sys.stderr, flush=True)
+            stats = RenderStats()
+            render(scenes[key], stats=stats)
+            triangles[key] = stats.triangles
+    rows = []
+    progress = lambda text: print(f"  {label}: {text}", file=sys.stderr, flush=True)
+    for (mode, n, size), seconds in timing_rounds(scenes, repeat, progress).items():
+        rows.append({"mode": mode, "tessellation": n, "width": size[0], "height": size[1],
+                     "pixels": size[0] * size[1], "triangles": triangles[(mode, n, size)],
+                     "total": seconds["total"]["median"], "min": seconds["total"]["min"],
+                     "max": seconds["total"]["max"], **{s: seconds[s]["median"] for s in STAGES}})
     return rows
 
 
 def fit(counts, seconds):
-    """Slope of log t against log count over the upper half, and t = fixed + per_unit * count."""
+    """Slope of log t against log count over the last decade, and t = fixed + per_unit * count."""
     counts, seconds = np.asarray(counts, float), np.asarray(seconds, float)
-    upper = counts >= np.median(counts)
+    upper = counts >= counts.max() / 10.0 * (1.0 - 1e-9)
     slope = float(np.polyfit(np.log(counts[upper]), np.log(seconds[upper]), 1)[0])
     per_unit, fixed = np.polyfit(counts, seconds, 1)
     return {"loglog_slope": slope, "fixed_s": float(fixed), "per_unit_s": float(per_unit)}
@@ -94,7 +86,7 @@ def markdown(rows, key, fitted, unit):
     lines.append("")
     lines.append(f"| fit | {' | '.join(MODES)} |")
     lines.append("| --- | " + " | ".join(["---:"] * len(MODES)) + " |")
-    lines.append("| log-log slope (upper half) | " + " | ".join(f"{fitted[m]['loglog_slope']:.2f}" for m in MODES) + " |")
+    lines.append("| log-log slope (last decade) | " + " | ".join(f"{fitted[m]['loglog_slope']:.2f}" for m in MODES) + " |")
     lines.append("| fixed cost, ms | " + " | ".join(f"{fitted[m]['fixed_s'] * 1e3:.1f}" for m in MODES) + " |")
     lines.append(f"| per {unit}, ns | " + " | ".join(f"{fitted[m]['per_unit_s'] * 1e9:.1f}" for m in MODES) + " |")
     return "\n".join(lines)
@@ -132,7 +124,12 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5, help="timed renders per point (default 5)")
     parser.add_argument("--out", type=Path, default=HERE, help="folder for scaling.json and scaling.png")
     parser.add_argument("--no-plot", action="store_true", help="skip the picture (no matplotlib needed)")
+    parser.add_argument("--tables", type=Path, metavar="JSON",
+                        help="print the tables of an earlier scaling.json instead of measuring")
     args = parser.parse_args(argv)
+    if args.tables is not None:
+        print_tables(json.loads(args.tables.read_text()))
+        return
     from scanshade.bench.command import builtin_bench_scene
     from scanshade.bench.run import machine, to_json
     from scanshade.scene.load import load_scene
@@ -147,10 +144,16 @@ def main(argv=None):
     (args.out / "scaling.json").write_text(to_json(result))
     if not args.no_plot:
         plot(triangles, pixels, args.out / "scaling.png")
+    print_tables(result)
+
+
+def print_tables(result):
+    """The Markdown tables of a scaling result (the fits recomputed, so they follow fit())."""
+    triangles, pixels = result["triangles"], result["pixels"]
     print(f"### time against triangles ({FIXED_SIZE[0]}x{FIXED_SIZE[1]})\n")
-    print(markdown(triangles, "triangles", result["fit_triangles"], "triangle"))
+    print(markdown(triangles, "triangles", fits(triangles, "triangles"), "triangle"))
     print(f"\n### time against pixels ({rows_triangles(pixels)} triangles)\n")
-    print(markdown(pixels, "pixels", result["fit_pixels"], "pixel"))
+    print(markdown(pixels, "pixels", fits(pixels, "pixels"), "pixel"))
 
 
 if __name__ == "__main__":

@@ -175,19 +175,27 @@ def _corners(mesh):
     if mesh.primitive == "cylinder":
         r = mesh.param("radius")
         return _box((-r, -r, 0.0), (r, r, mesh.param("height")))
+    if mesh.primitive == "cone":
+        r = mesh.param("base")
+        return _box((-r, -r, 0.0), (r, r, mesh.param("height")))
+    if mesh.primitive == "sphere":
+        r = mesh.param("radius")
+        return _box((-r, -r, -r), (r, r, r))
     raise AssertionError(f"no box for {mesh.primitive}")
 
 
 def _desk_lamp_band(scene, size):
     # At least the table top (the plane, a convex quadrilateral on screen);
-    # at most the hull of the top (plane and slab) plus the hull of each
-    # leg's box, the union being no larger than the sum.
+    # at most the hull of the top (plane and slab) plus the hull of the box
+    # of each other part (legs, the lamp's parts, the paperweight, the
+    # glass), the union being no larger than the sum.
     pictures = {}
     for obj in scene.objects:
         pictures.setdefault(obj.mesh.primitive, []).append(to_window(scene, size, _corners(obj.mesh), _model(obj)))
     (plane,) = pictures["plane"]
     top = np.vstack(pictures["plane"] + pictures["cube"])
-    return _band([plane[ConvexHull(plane).vertices]], [top] + pictures["cylinder"], size)
+    parts = [box for kind, boxes in pictures.items() if kind not in ("plane", "cube") for box in boxes]
+    return _band([plane[ConvexHull(plane).vertices]], [top] + parts, size)
 
 
 def _teapot_band(scene, size):
@@ -212,7 +220,7 @@ COVERAGE = {
     "specular_grid": _spheres_band,
     # a unit sphere seen from 4.95 with fov_y 45: 0.146, 0.137..0.154
     "two_lights": _spheres_band,
-    # 0.08..0.18: the top alone .. the top and the legs' boxes
+    # 0.07..0.20: the top alone .. the top and the boxes of the legs and the lamp's parts
     "desk_lamp": _desk_lamp_band,
     # 0.12..0.45: a cylinder inside the teapot .. its bounding box
     "teapot": _teapot_band,

@@ -59,9 +59,11 @@ def _explain(scene, shading, specular, size) -> None:
 
     try:
         loaded = load_scene(scene if scene is not None else builtin_scene_path())
+        # The plan reads mesh files (an OBJ may bring its own texture): their errors are the scene's too.
+        text = explain(with_overrides(loaded, shading=shading, specular=specular, size=size))
     except SceneError as error:
         _fail(str(error))
-    click.echo(explain(with_overrides(loaded, shading=shading, specular=specular, size=size)))
+    click.echo(text)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})

@@ -32,7 +32,3 @@ class SceneError(ScanshadeError):
         if self.key:
             where += f" {self.key}"
         return f"{self.file}: {where}: {self.message}"
-
-
-class NotSupportedYet(SceneError):
-    """A key of the contract whose effect this version does not render."""

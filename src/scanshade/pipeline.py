@@ -91,7 +91,7 @@ def _prepared_mesh(source, stamp, smooth, crease_angle, front_face, scene_file, 
     else:
         mesh = load_mesh_file(source.path, source=scene_file, table=f"object.{index}")
     mesh = prepare_mesh(mesh, smooth=smooth, crease_angle=crease_angle, front_face=front_face)
-    for array in (mesh.positions, mesh.faces, mesh.normals, mesh.uvs, mesh.colors):
+    for array in (mesh.positions, mesh.faces, mesh.normals, mesh.uvs, mesh.colors, mesh.image):
         if array is not None:
             array.flags.writeable = False
     return mesh
@@ -256,6 +256,13 @@ def _lit_or_unlit(mode, parts, scene, view, features, stats):
     r = scene.render
     t = time.perf_counter()
     frame = _Frame(scene, view, features)
+    if frame.features & plan.EFFECTS:   # shadows, textures, transparency: passes of their own
+        from scanshade.effects.passes import render_effects, wants_effects
+
+        if wants_effects(mode, frame.features):
+            stats.add("shade", t)
+            return render_effects(mode, parts, scene, frame, stats)
+        frame.features &= ~plan.EFFECTS   # none this mode draws: the plain kernels, as without them
     perspective = r.interpolation == "perspective"
     if mode == "gouraud":   # the attribute buffer is the frame: interpolated colors over the background
         items = [_gouraud(p, frame) for p in parts]

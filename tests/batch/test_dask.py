@@ -12,7 +12,7 @@ import pytest
 pytest.importorskip("distributed", reason="needs the cluster extra: pip install -e '.[test,cluster]'")
 
 from scanshade.batch import jobs  # noqa: E402
-from scanshade.batch.materials import SHEET_NAME  # noqa: E402
+from scanshade.batch.sheet import SHEET_NAME  # noqa: E402
 from scanshade.scene.materials import PRESETS  # noqa: E402
 
 from .conftest import tiny_scene  # noqa: E402

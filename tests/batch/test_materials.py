@@ -9,7 +9,8 @@ import pytest
 
 import scanshade
 from scanshade.batch import sheet
-from scanshade.batch.materials import SHEET_NAME, stage
+from scanshade.batch.materials import stage
+from scanshade.batch.sheet import SHEET_NAME
 from scanshade.output import to_uint8
 from scanshade.scene.load import scene_from_dict
 from scanshade.scene.materials import PRESETS

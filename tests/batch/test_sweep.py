@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from scanshade.batch import sheet
-from scanshade.batch.sweep import SHEET_NAME, _KeyError, load_sweep, set_key, sheet_labels
+from scanshade.batch.sheet import SHEET_NAME
+from scanshade.batch.sweep import _KeyError, load_sweep, set_key, sheet_labels
 from scanshade.errors import SceneError
 
 from .conftest import TINY_SCENE, read_png

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 
 import pytest
 from click.testing import CliRunner
 
+from scanshade.bench.command import builtin_bench_scene
+from scanshade.bench.reference import BenchError, measured_kind
+from scanshade.bench.run import measured_scene
 from scanshade.cli import main
+from scanshade.scene.load import load_scene
 
 
 def test_bench_writes_json_and_table(tmp_path):
@@ -66,3 +71,11 @@ def test_plot_without_matplotlib_is_one_line_and_exit_2(tmp_path, monkeypatch):
     assert result.exit_code == 2
     lines = [line for line in result.output.splitlines() if line.strip()]
     assert len(lines) == 1 and "matplotlib" in lines[0]
+
+
+def test_a_textured_object_is_refused():
+    # The reference lights the bare surface: a texture would be measured as shading error.
+    scene = measured_scene(load_scene(builtin_bench_scene()))
+    textured = dataclasses.replace(scene, objects=(dataclasses.replace(scene.objects[0], texture="wood.png"),))
+    with pytest.raises(BenchError, match="texture"):
+        measured_kind(textured)

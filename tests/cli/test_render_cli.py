@@ -167,20 +167,43 @@ def test_bad_scene_is_one_line_naming_file_table_and_key(tmp_path, text, words):
     assert not (tmp_path / "out.png").exists()
 
 
-NOT_YET = [
-    pytest.param("[render]\nshadows = true\n" + OBJ, ["[render]", "shadows"], id="shadows"),
-    pytest.param("[[light]]\ncast_shadows = true\n" + OBJ, ["[light.0]", "cast_shadows"], id="cast-shadows"),
-    pytest.param(OBJ + "texture = 'wood.png'\n", ["[object.0]", "texture"], id="texture"),
-    pytest.param(OBJ + "material = { diffuse = [0.8, 0.8, 0.8, 0.5] }\n", ["[object.0.material]", "diffuse"],
+LIT_OBJ = ("[render]\nshading = 'phong'\n[[light]]\nposition = [1, 2, 3, 0]\n"
+           "[[object]]\nmesh = { primitive = 'plane', size = 4 }\nrotate = [60, 0, 0]\n")
+EFFECTS = [
+    pytest.param("[render]\nshadows = true\n[[light]]\ncast_shadows = true\nposition = [1, 2, 3, 0]\n"
+                 "[[object]]\nmesh = { primitive = 'plane', size = 4 }\nrotate = [60, 0, 0]\n"
+                 "[[object]]\nscale = 0.4\ntranslate = [0, 0, 1]\n", "shadows of light 0", id="shadows"),
+    pytest.param(LIT_OBJ + "texture = 'stripes.png'\n", "textures on object 0", id="texture"),
+    pytest.param(LIT_OBJ + "material = { diffuse = [0.8, 0.8, 0.8, 0.5] }\n", "transparency of object 0",
                  id="diffuse-alpha"),
 ]
 
 
-@pytest.mark.parametrize("text, words", NOT_YET)
-def test_keys_not_rendered_yet_are_refused_as_such(tmp_path, text, words):
-    scene = tmp_path / "later.toml"
+def _stripes(folder: Path) -> None:
+    stripes = np.zeros((8, 8, 3), np.uint8)
+    stripes[:, ::2] = 255
+    iio.imwrite(folder / "stripes.png", stripes)
+
+
+@pytest.mark.parametrize("text, explained", EFFECTS)
+def test_effects_render_and_are_explained(tmp_path, text, explained):
+    _stripes(tmp_path)
+    scene = tmp_path / "effect.toml"
     scene.write_text(text, encoding="utf-8")
-    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), scene, "not supported yet", *words)
+    out = tmp_path / "out.png"
+    assert_ok(run("render", scene, "-o", out, *SMALL))
+    assert iio.imread(out).shape == (48, 64, 3)
+    explain = run("render", scene, "--explain")
+    assert_ok(explain)
+    assert explained in explain.output
+
+
+def test_an_unreadable_texture_is_refused_naming_the_key(tmp_path):
+    scene = tmp_path / "bad.toml"
+    (tmp_path / "notes.png").write_text("not an image", encoding="utf-8")
+    for name in ("missing.png", "notes.png"):
+        scene.write_text(OBJ + f"texture = '{name}'\n", encoding="utf-8")
+        assert_refused(run("render", scene, "-o", tmp_path / "out.png"), scene, "[object.0]", "texture", name)
 
 
 def test_an_opaque_diffuse_alpha_is_accepted(tmp_path):

@@ -31,6 +31,8 @@ import sys
 
 import numpy as np
 
+# PyOpenGL picks its platform once, when it is first imported.
+_imported_elsewhere = "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM") != "osmesa"
 os.environ["PYOPENGL_PLATFORM"] = "osmesa"
 
 INSTALL_HINT = "apt-get install libosmesa6 libglu1-mesa, then pip install -e '.[reference]'"
@@ -40,11 +42,16 @@ _problem = None     # why OpenGL through OSMesa cannot be used, once known
 
 
 def _load():
-    """Import PyOpenGL on OSMesa and prove it can make a context; remember why not."""
+    """Import PyOpenGL on OSMesa, or remember why it is absent.
+
+    Only a missing piece (PyOpenGL, libOSMesa, libGLU) is a reason to skip;
+    an OSMesa that is there but fails to render is a failure, raised where
+    the context is made.
+    """
     global _gl, _problem
     if _gl is not None or _problem is not None:
         return
-    if "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM") != "osmesa":
+    if _imported_elsewhere:
         _problem = "PyOpenGL was imported before PYOPENGL_PLATFORM was set to osmesa"
         return
     try:
@@ -52,15 +59,10 @@ def _load():
     except Exception as error:  # ImportError, or PyOpenGL failing to find libOSMesa
         _problem = f"PyOpenGL with OSMesa is not usable ({type(error).__name__}: {error})"
         return
-    try:
-        if not bool(GLU.gluLookAt):
-            raise RuntimeError("libGLU was not found")
-        ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
-        if not ctx:
-            raise RuntimeError("OSMesaCreateContextExt returned no context")
-        osmesa.OSMesaDestroyContext(ctx)
-    except Exception as error:
-        _problem = f"OSMesa cannot make a context ({type(error).__name__}: {error})"
+    # The import has loaded libOSMesa already (it fails without it); libGLU is
+    # loaded on its own, and PyOpenGL's functions are false when their library is absent.
+    if not GLU.gluLookAt:
+        _problem = "libGLU is missing"
         return
     _gl = (GL, GLU, osmesa)
 
@@ -278,12 +280,14 @@ def _mesh_arrays(obj, index, scene):
     from scanshade.pipeline import object_mesh
 
     mesh = object_mesh(obj, index, scene)
-    positions = np.ascontiguousarray(mesh.positions, dtype=np.float64)
-    normals = np.ascontiguousarray(mesh.normals, dtype=np.float64)
-    faces = np.ascontiguousarray(mesh.faces, dtype=np.uint32)
+    # Own contiguous copies: the pipeline may share its (read-only) arrays, and
+    # OpenGL reads these through raw pointers until glDrawElements returns.
+    positions = np.array(mesh.positions, dtype=np.float64, order="C")
+    normals = np.array(mesh.normals, dtype=np.float64, order="C")
+    faces = np.array(mesh.faces, dtype=np.uint32, order="C")
     colors = None
     if obj.vertex_colors and mesh.colors is not None:
-        colors = np.ascontiguousarray(mesh.colors[:, :3], dtype=np.float64)
+        colors = np.array(mesh.colors[:, :3], dtype=np.float64, order="C")
     return positions, normals, colors, faces
 
 
@@ -417,27 +421,26 @@ def render_gl(scene, *, glsl: bool | None = None):
 
 
 def _draw_unlit(GL, scene, obj, back, positions, normals, colors, faces):
-    """`unlit`: lighting off, the face filled with its diffuse color (or its provoking vertex's color).
+    """`unlit`: the face filled with its diffuse color, or its provoking vertex's color.
 
-    With two-sided lighting a back face takes the back material's diffuse
-    color; lighting is off, so OpenGL will not choose it: the front faces
-    and the back faces are drawn as two culled passes instead.
+    With lighting off OpenGL has no back color to choose, yet a two-sided
+    scene fills back faces with the back material's diffuse color. So the
+    faces are lit after all, by nothing but an emission equal to that
+    diffuse color: no lights, no global ambient, c = e exactly, front or
+    back as OpenGL's own facing decides, in one pass in the mesh's order
+    (two culled passes would change which of two faces at equal depth wins).
     """
-    cull = scene.render.cull
-    two_colors = scene.light_model.two_side and back is not obj.material and colors is None
-    if not two_colors:
+    if colors is not None or not scene.light_model.two_side:
         GL.glColor4f(*_rgba(obj.material.diffuse))
         _draw_arrays(GL, positions, normals, colors, faces)
         return
-    GL.glEnable(GL.GL_CULL_FACE)
-    for side, material in ((GL.GL_BACK, obj.material), (GL.GL_FRONT, back)):
-        # side is the face culled in this pass; skip a pass the scene culls anyway
-        if (cull == "back" and side == GL.GL_FRONT) or (cull == "front" and side == GL.GL_BACK):
-            continue
-        GL.glCullFace(side)
-        GL.glColor4f(*_rgba(material.diffuse))
-        _draw_arrays(GL, positions, normals, colors, faces)
-    if cull == "none":
-        GL.glDisable(GL.GL_CULL_FACE)
-    else:
-        GL.glCullFace(GL.GL_BACK if cull == "back" else GL.GL_FRONT)
+    black = (0.0, 0.0, 0.0, 1.0)
+    GL.glLightModelfv(GL.GL_LIGHT_MODEL_AMBIENT, black)
+    GL.glLightModeli(GL.GL_LIGHT_MODEL_TWO_SIDE, 1)
+    for face, material in ((GL.GL_FRONT, obj.material), (GL.GL_BACK, back)):
+        for name in (GL.GL_AMBIENT, GL.GL_DIFFUSE, GL.GL_SPECULAR):
+            GL.glMaterialfv(face, name, black)
+        GL.glMaterialfv(face, GL.GL_EMISSION, _rgba(material.diffuse))
+    GL.glEnable(GL.GL_LIGHTING)
+    _draw_arrays(GL, positions, normals, None, faces)
+    GL.glDisable(GL.GL_LIGHTING)

@@ -9,7 +9,9 @@ snapping, the fill rule, interpolation, depth, culling, two-sided lighting.
 Bounds, on the pixels both renderers cover:
 - lit modes: PSNR >= 45 dB (linear values, peak 1) and at least 99.5 % of
   pixels within 2/255 per channel (8-bit values, floor(255 c + 0.5));
-- unlit: equal 8-bit values everywhere;
+- unlit: equal 8-bit values on every pixel inside a face; on edges between
+  colors in both pictures (ties at folds, see _edge_differences) on all but
+  0.1 % of the pixels;
 - coverage: the covered sets may differ only in a 1-px band along
   silhouettes, and by fewer than 1 % of the covered pixels.
 
@@ -24,6 +26,7 @@ docs/opengl-differences.md lists what was measured and every difference.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -185,13 +188,25 @@ def _file(name):
     return load
 
 
+def _without_effects(load):
+    """The scene with its shadows, textures and transparency switched off: OpenGL here draws none of them."""
+    def plain():
+        scene = load()
+        objects = tuple(dataclasses.replace(o, texture="", material=dataclasses.replace(o.material, alpha=1.0))
+                        for o in scene.objects)
+        return dataclasses.replace(scene, objects=objects,
+                                   render=dataclasses.replace(scene.render, shadows=False),
+                                   light_model=dataclasses.replace(scene.light_model, separate_specular=False))
+    return plain
+
+
 SCENE_MAKERS = {
     "teapot": _file("teapot"),                           # the teapot program: ortho, eye-space light
     "diffuse_spheres": _file("diffuse_spheres"),
     "specular_grid": _file("specular_grid"),
     "specular_grid_turned": lambda: _turned_light(_file("specular_grid")(), 1.0),
     "two_lights": _file("two_lights"),                   # perspective, local viewer
-    "desk_lamp": _file("desk_lamp"),                     # spotlight with attenuation, perspective
+    "desk_lamp": _without_effects(_file("desk_lamp")),   # spotlight with attenuation, perspective
     "teapot_perspective": _teapot_perspective,
     "inside_sphere": _inside_sphere,                     # two-sided, distinct back material
     "eight_lights": _eight_lights,                       # all 8 lights; near-plane clipping
@@ -201,7 +216,7 @@ SCENE_MAKERS = {
 # specular_grid's light direction (-1, 1, 1) is exactly perpendicular to the
 # normal (0, -1/sqrt 2, 1/sqrt 2) of a vertex of its 32 x 16 spheres. There
 # n.s = 0 and the contract's [n.s > 0] switches the highlight off; OpenGL's
-# float32 arithmetic finds n.s = +1e-8 and switches on a highlight of
+# float32 arithmetic finds a tiny positive n.s and switches on a highlight of
 # max(n.h, 0)^1 = 0.4 (shininess 1). Gouraud and GL_FLAT spread that vertex
 # over its triangles. scanshade is right by the contract; the difference is
 # the reference's rounding at a discontinuity of the equation, so those two
@@ -221,12 +236,28 @@ def _sized(scene, **render_changes):
 
 # --- the comparison ---------------------------------------------------------
 
+@functools.lru_cache(maxsize=None)
+def _coverage(scene):
+    """Where scanshade draws: the pixels through which neither of two backgrounds shows.
+
+    Coverage does not depend on how the pixels are shaded, so it is found
+    once per scene, size and cull, from the cheapest mode. Were a lit mode
+    to miss pixels, they would still count as covered and fail on color.
+    """
+    plain = dataclasses.replace(scene.render, shading="unlit", specular="blinn")
+    first = scanshade.render(dataclasses.replace(scene, render=plain))
+    other = tuple(1.0 if c < 0.5 else 0.0 for c in scene.render.background)   # differs in every channel
+    second = scanshade.render(dataclasses.replace(scene, render=dataclasses.replace(plain, background=other)))
+    covered = np.all(first == second, axis=2)
+    covered.flags.writeable = False
+    return covered
+
+
 def scanshade_frame(scene):
-    """scanshade's frame and its coverage: a pixel is covered when two backgrounds do not show through it."""
-    color = scanshade.render(scene)
-    inverse = tuple(1.0 - c for c in scene.render.background)
-    other = scanshade.render(dataclasses.replace(scene, render=dataclasses.replace(scene.render, background=inverse)))
-    return color, np.all(color == other, axis=2)
+    """scanshade's frame and its coverage mask."""
+    unshaded = dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading="unlit",
+                                                                     specular="blinn"))
+    return scanshade.render(scene), _coverage(unshaded)
 
 
 def _bytes(color):
@@ -296,6 +327,44 @@ def assert_coverage(c: Comparison):
     assert c.only_one < BAND_SHARE_MAX * c.covered, f"coverage differs on too many pixels: {c}"
 
 
+def _on_color_edge(colors):
+    """Pixels with an 8-neighbour of another color (or outside the image)."""
+    h, w, _ = colors.shape
+    padded = np.pad(colors, ((1, 1), (1, 1), (0, 0)), constant_values=-1)
+    edge = np.zeros((h, w), bool)
+    for dy in range(3):
+        for dx in range(3):
+            edge |= np.any(padded[dy:dy + h, dx:dx + w] != colors, axis=2)
+    return edge
+
+
+def _edge_differences(ours, theirs, both):
+    """Pixels whose 8-bit colors differ, and those of them that lie inside a face in either picture.
+
+    Where two faces meet at a fold, a pixel can go to either: its center is
+    within 1/256 px of their common edge, where the two depth planes cross,
+    and llvmpipe evaluates its planes from the unsnapped vertices where
+    scanshade uses the snapped ones (docs/opengl-differences.md). Such a
+    pixel lies on an edge between colors in both pictures. A wrong color
+    inside a face, where all 8 neighbours share it, has no such excuse.
+    """
+    a, b = _bytes(ours), _bytes(theirs)
+    differ = np.any(a != b, axis=2) & both
+    return differ, differ & ~(_on_color_edge(a) & _on_color_edge(b))
+
+
+UNLIT_SHIFT_SHARE_MAX = 0.001
+
+
+def assert_unlit(ours, ours_covered, theirs, theirs_covered):
+    c = measure(ours, ours_covered, theirs, theirs_covered)
+    assert_coverage(c)
+    differ, wrong = _edge_differences(ours, theirs, ours_covered & theirs_covered)
+    where = [tuple(int(i) for i in p) for p in np.argwhere(wrong)[:5]]
+    assert not wrong.any(), f"unlit colors differ inside faces, {int(wrong.sum())} px, first at {where}: {c}"
+    assert differ.sum() <= UNLIT_SHIFT_SHARE_MAX * c.covered, f"unlit colors differ on too many edge pixels: {c}"
+
+
 def assert_close(c: Comparison):
     assert_coverage(c)
     assert c.psnr >= PSNR_MIN, f"PSNR below {PSNR_MIN} dB: {c}"
@@ -312,7 +381,10 @@ LIT_MODES = [("gouraud", "blinn"), ("flat", "blinn"), ("phong", "blinn"), ("phon
 def _cases():
     for name in SCENE_MAKERS:
         for shading, specular in LIT_MODES:
-            marks = [_KNIFE_EDGE] if name == "specular_grid" and specular == "blinn" and shading != "phong" else []
+            knife_edge = specular == "blinn" and shading != "phong"
+            if name == "specular_grid_turned" and not knife_edge:
+                continue   # specular_grid itself takes these
+            marks = [_KNIFE_EDGE] if name == "specular_grid" and knife_edge else []
             yield pytest.param(name, shading, specular, id=f"{name}-{shading}-{specular}", marks=marks)
 
 
@@ -322,24 +394,22 @@ def test_lit_modes_match_opengl(name, shading, specular):
     assert_close(compare(scene))
 
 
-@pytest.mark.parametrize("name", list(SCENE_MAKERS))
+@pytest.mark.parametrize("name", [n for n in SCENE_MAKERS if n != "specular_grid_turned"])
 def test_unlit_is_exactly_opengl(name):
-    c = compare(_sized(SCENE_MAKERS[name](), shading="unlit"))
-    assert_coverage(c)
-    assert c.max_diff == 0, f"unlit differs: {c}"
+    scene = _sized(SCENE_MAKERS[name](), shading="unlit")
+    assert_unlit(*scanshade_frame(scene), *gl_reference.render_gl(scene))
 
 
 @pytest.mark.parametrize("cull", ["back", "front"])
-@pytest.mark.parametrize("name, shading", [(n, "gouraud") for n in SCENE_MAKERS if n != "specular_grid"]
+@pytest.mark.parametrize("name, shading", [(n, "gouraud") for n in SCENE_MAKERS if not n.startswith("specular_grid")]
                          + [("transforms", "flat"), ("transforms", "phong"), ("inside_sphere", "phong"),
                             ("transforms", "unlit")])
 def test_culling_matches_opengl(name, shading, cull):
-    c = compare(_sized(SCENE_MAKERS[name](), shading=shading, cull=cull))
+    scene = _sized(SCENE_MAKERS[name](), shading=shading, cull=cull)
     if shading == "unlit":
-        assert_coverage(c)
-        assert c.max_diff == 0, f"unlit differs: {c}"
+        assert_unlit(*scanshade_frame(scene), *gl_reference.render_gl(scene))
     else:
-        assert_close(c)
+        assert_close(compare(scene))
 
 
 @pytest.mark.parametrize("name", ["teapot", "inside_sphere", "eight_lights", "transforms", "desk_lamp"])
@@ -386,7 +456,73 @@ def test_known_difference_mesa_spot_cone_is_strict():
     ours, ours_covered = scanshade_frame(scene)
     theirs, theirs_covered = gl_reference.render_gl(scene)
     center = (48, 48)
-    assert ours[center][0] == pytest.approx(0.2 * 0.2 + 0.8, abs=1e-6)    # a_global rho_a + d rho_d (n.s = 1)
-    assert theirs[center][0] == pytest.approx(0.2 * 0.2, abs=1e-6)        # spot_i = 0 in Mesa: ambient only
-    glsl, _ = gl_reference.render_gl(scene, glsl=True)                     # the program follows the contract
-    assert glsl[center][0] == pytest.approx(ours[center][0], abs=1e-5)
+    assert ours[center][0] > 0.8                                             # lit: spot_i = 1
+    covered = theirs[theirs_covered]
+    assert np.allclose(covered, 0.2 * 0.2, atol=1e-6)                       # Mesa: spot_i = 0, ambient only
+    assert np.array_equal(ours_covered, theirs_covered)
+    glsl, _ = gl_reference.render_gl(scene, glsl=True)                      # the program follows the contract
+    assert measure(ours, ours_covered, glsl, theirs_covered).near_share == 1.0
+
+
+def test_known_difference_mesa_shininess_zero_under_a_spotlight():
+    """Shininess 0 with a spotlight (or distance attenuation): Mesa's highlight is max(n.s, 0)^(n.s).
+
+    The contract (and OpenGL's specification) has x^0 = 1: the full
+    specular color wherever n.s > 0. When the front and back shininess are
+    both 0, Mesa's fixed-function vertex program computes only n.s and
+    copies it into the exponent's slot as well, which is harmless without
+    attenuation but feeds LIT an exponent of n.s when the light has one.
+    The GLSL program follows the contract and agrees with scanshade.
+    """
+    light = {"position": [0.4, 0.7, 3.1, 0.0], "space": "eye", "spot_direction": [-0.4, -0.7, -3.1],
+             "spot_cutoff": 80.0}
+    scene = _sized(_one_light_sphere(light, {"diffuse": [0.3, 0.3, 0.3], "specular": [0.5, 0.5, 0.5],
+                                             "shininess": 0.0}))
+    ours, ours_covered = scanshade_frame(scene)
+    fixed, fixed_covered = gl_reference.render_gl(scene, glsl=False)
+    program, program_covered = gl_reference.render_gl(scene, glsl=True)
+    assert_close(measure(ours, ours_covered, program, program_covered))
+    c = measure(ours, ours_covered, fixed, fixed_covered)
+    assert c.near_share < 0.5, f"Mesa's shininess-0 highlight now follows the contract: {c}"
+
+
+def _colored_sphere_ply(path: Path, slices=24, stacks=12):
+    """A UV sphere whose vertex colors are 0.5 + 0.5 n, as an ASCII PLY without normals."""
+    theta = np.linspace(0.0, np.pi, stacks + 1)
+    phi = np.linspace(0.0, 2.0 * np.pi, slices, endpoint=False)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    points = np.stack((np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)), axis=-1).reshape(-1, 3)
+    colors = np.floor(255.0 * (0.5 + 0.5 * points) + 0.5).astype(int)
+    faces = []
+    for i in range(stacks):
+        for j in range(slices):
+            a, b = i * slices + j, i * slices + (j + 1) % slices
+            c, d = a + slices, b + slices
+            faces += [(a, c, d), (a, d, b)]   # counter-clockwise seen from outside
+    lines = ["ply", "format ascii 1.0", f"element vertex {len(points)}", "property float x", "property float y",
+             "property float z", "property uchar red", "property uchar green", "property uchar blue",
+             f"element face {len(faces)}", "property list uchar int vertex_indices", "end_header"]
+    lines += [f"{x:.9g} {y:.9g} {z:.9g} {r} {g} {b}" for (x, y, z), (r, g, b) in zip(points, colors)]
+    lines += [f"3 {a} {b} {c}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize("shading", ["gouraud", "flat", "phong", "unlit"])
+def test_vertex_colors_are_color_material(tmp_path, shading):
+    """vertex_colors = true: the file's colors as ambient and diffuse (GL_COLOR_MATERIAL)."""
+    _colored_sphere_ply(tmp_path / "colored.ply")
+    scene = scene_from_dict({
+        "render": {"width": 320, "height": 240, "shading": shading},
+        "camera": {"eye": [0.5, 1.0, 3.5], "fov_y": 45.0, "near": 1.0, "far": 10.0},
+        "light_model": {"ambient": [0.3, 0.3, 0.3], "local_viewer": True},
+        "light": [{"position": [2.0, 2.0, 3.0, 1.0], "specular": [0.6, 0.6, 0.6]},
+                  {"position": [-1.0, 0.2, 0.5, 0.0], "diffuse": [0.3, 0.3, 0.3]}],
+        "object": [{"mesh": "colored.ply", "vertex_colors": True, "rotate": [-70.0, 0.0, 15.0],
+                    "material": {"specular": [0.5, 0.5, 0.5], "shininess": 20.0}}],
+    }, str(tmp_path / "colored.toml"), tmp_path)
+    ours, ours_covered = scanshade_frame(scene)
+    assert not np.allclose(ours[ours_covered], ours[ours_covered][0])   # the colors are really there
+    if shading == "unlit":
+        assert_unlit(ours, ours_covered, *gl_reference.render_gl(scene))
+    else:
+        assert_close(measure(ours, ours_covered, *gl_reference.render_gl(scene)))

@@ -11,7 +11,9 @@ from __future__ import annotations
 import os
 from fractions import Fraction
 
+import numba
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, settings, strategies as st
 
 from scanshade.raster.edges import SUBPIXEL, snap
@@ -36,6 +38,21 @@ _SCALE = {"robust-ci": 1, "robust-deep": 50}.get(PROFILE, 1)
 def examples(n: int) -> settings:
     """The active profile with n examples per test (times 50 in the deep profile)."""
     return settings(settings.get_profile(PROFILE), max_examples=n * _SCALE)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    """Kernels on one thread for these tiny frames (each test module imports this fixture).
+
+    Thousands of kernel calls on frames of a few hundred pixels: a parallel
+    launch costs more than the work, and on a busy machine waiting for the
+    other threads costs far more. The image is the same for any thread
+    count (raster/scanline.py: bands of a fixed size; tests/test_threads.py).
+    """
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
 
 
 # --- exact references ---------------------------------------------------------
@@ -159,10 +176,11 @@ def snapped(points):
 
 # --- strategies: hard triangles ------------------------------------------------
 
-def _egcd(a: int, b: int):
+def egcd(a: int, b: int):
+    """Extended Euclid: (g, x, y) with a x + b y = g = gcd(a, b)."""
     if b == 0:
         return a, 1, 0
-    g, x, y = _egcd(b, a % b)
+    g, x, y = egcd(b, a % b)
     return g, y, x - (a // b) * y
 
 
@@ -180,7 +198,7 @@ def lattice_slivers(draw, width=32, height=32, reach=2 ** 25):
     dy = draw(st.integers(-reach, reach))
     g = int(np.gcd(dx, dy))
     dx, dy = dx // g, dy // g
-    _, x, y = _egcd(abs(dx), abs(dy))              # |dx| x + |dy| y = 1
+    _, x, y = egcd(abs(dx), abs(dy))              # |dx| x + |dy| y = 1
     k = draw(st.sampled_from([1, 2, 3, -1, -2, -3]))
     u, v = -y * (1 if dy >= 0 else -1) * k, x * (1 if dx >= 0 else -1) * k   # dx v - dy u = k
     t = draw(st.integers(-3, 3))
@@ -219,6 +237,8 @@ def thin_triangles(draw, width=32, height=32):
     return np.array([a, b, c])
 
 
+# --- polygons ---------------------------------------------------------------------
+
 def polygon_sides(ring, width, height, margin):
     """(inside, outside): pixel centers inside / outside the simple polygon `ring` by more than margin px."""
     ring = np.asarray(ring, dtype=np.float64)
@@ -227,7 +247,7 @@ def polygon_sides(ring, width, height, margin):
     dist = np.full((height, width), np.inf)
     for a, b in zip(ring, np.roll(ring, -1, axis=0)):
         straddles = (a[1] > yy) != (b[1] > yy)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # used only where it straddles
             x_cross = a[0] + (yy - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
         crossings ^= straddles & (xx < x_cross)
         d = b - a
@@ -235,3 +255,43 @@ def polygon_sides(ring, width, height, margin):
         dist = np.minimum(dist, np.hypot(xx - (a[0] + t * d[0]), yy - (a[1] + t * d[1])))
     far = dist > margin
     return crossings & far, ~crossings & far
+
+
+# --- one lighting kernel variant ------------------------------------------------
+
+def general_features(scene=None, *, local_viewer=False, phong=False) -> int:
+    """Every lighting term compiled in, the scene's own choices of v and of the specular kept.
+
+    The kernels specialize on these bits (shading/plan.py); rendering every
+    test scene with its general path keeps the variants to the few
+    (local viewer, reflection) pairs, however the lights are set up.
+    """
+    from scanshade.shading import plan
+
+    if scene is not None:
+        local_viewer = scene.light_model.local_viewer
+        phong = scene.render.specular == "phong"
+    choices = plan.LOCAL_VIEWER | plan.REFLECTION
+    return ((plan.ALL_FEATURES & ~choices) | (plan.LOCAL_VIEWER if local_viewer else 0)
+            | (plan.REFLECTION if phong else 0))
+
+
+def render(scene):
+    """A frame of a loaded scene through its general lighting path (general_features)."""
+    import scanshade
+
+    return scanshade.render(scene, features=general_features(scene))
+
+
+def call_lighting(kernel, *args):
+    """A lighting kernel called with its feature bits (the argument before `out`) as a compile-time constant.
+
+    Through the pipeline's own entry (shading/variants.py) when it is there,
+    which looks the specialized variant up once instead of letting Numba
+    retry the generic signature on every call.
+    """
+    try:
+        from scanshade.shading.variants import call_variant
+    except ImportError:
+        return kernel(*args)
+    return call_variant(kernel, len(args) - 2, *args)

@@ -14,9 +14,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, strategies as st
+from hypothesis import assume, event, given, strategies as st
 
-from robusthelp import assert_finite_in_range, cover_once, examples, polygon_sides, raster_fixed
+from robusthelp import assert_finite_in_range, cover_once, examples, polygon_sides, raster_fixed, render
+from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 
 import scanshade
 from scanshade import pipeline
@@ -24,7 +25,6 @@ from scanshade.geometry import transform
 from scanshade.geometry.clip import GUARD_PX, clip_triangles
 from scanshade.pipeline import RenderStats
 from scanshade.scene.load import scene_from_dict
-from scanshade.shading.plan import ALL_FEATURES
 
 W, H = 40, 32
 TOL = 1.0 / 64          # px: snapping moves a vertex by at most 1/512 px, the guard-band cut by far less
@@ -114,12 +114,12 @@ def eye_reference(tri_eye):
     return np.array([[(f / (W / H) * p[0] / -p[2] + 1) * W / 2, (f * p[1] / -p[2] + 1) * H / 2] for p in poly])
 
 
-def render_eye_triangle(tri_eye):
+def render_eye_triangle(tri_eye, depth_too=True):
     clip = np.hstack((tri_eye, np.ones((3, 1)))) @ PROJ.T
     fixed, z, iw, tris = to_window(clip, np.array([[0, 1, 2]]))
     mask, frags = cover_once(fixed, tris, W, H)
-    assert frags == mask.sum()
-    if len(tris):
+    assert frags == mask.sum(), "the clipped pieces overlap"
+    if len(tris) and depth_too:
         depth, _, ids, _ = raster_fixed(fixed, tris, W, H, z=z, iw=iw)
         assert_finite_in_range(depth[ids >= 0], 0.0, 1.0)
     return mask
@@ -129,26 +129,55 @@ coordinate = st.floats(-3.0, 3.0)
 depth_coordinate = st.floats(-4.0, 1.0)
 
 
-@examples(120)
-@given(tri=st.lists(st.tuples(coordinate, coordinate, depth_coordinate), min_size=3, max_size=3),
-       graze=st.floats(0.0, 1.0), through_eye=st.booleans())
-def test_triangles_straddling_the_near_plane_cover_their_visible_part(tri, graze, through_eye):
-    tri = np.array(tri)
-    tri[:, 1] *= graze ** 3            # toward the plane y = 0 through the eye: grazing, edge-on at 0
-    if through_eye:
-        tri[0] = 0.0                   # a vertex exactly at the eye: clip w = 0
-    assume(np.linalg.norm(np.cross(tri[1] - tri[0], tri[2] - tri[0])) > 1e-9)
-    mask = render_eye_triangle(tri)
+def check_eye_triangle(tri, depth_too=True):
+    """Render one eye-space triangle and hold it to the independent reference; True when it drew."""
+    mask = render_eye_triangle(tri, depth_too)
     ref = eye_reference(list(tri))
     if ref is None:
         assert not mask.any()
-        return
+        return False
     inside, outside = polygon_sides(ref, W, H, TOL)
     assert not mask[outside].any(), "a pixel outside the visible part of the triangle"
     # Seen nearly edge-on, a triangle is thinner than the snapping grid can hold.
     edge_on = abs(cross2(ref[1] - ref[0], ref[-1] - ref[0])) < 1.0 and len(ref) == 3
     if not edge_on:
         assert mask[inside].all(), "a pixel inside the visible part of the triangle is missing"
+    return bool(mask.any())
+
+
+# Vertices spread over the view cone (x, y in units of their depth), some behind the eye.
+cone_vertex = st.builds(lambda x, y, z: (x * (abs(z) + 0.05), y * (abs(z) + 0.05), z),
+                        st.floats(-1.2, 1.2), st.floats(-1.2, 1.2), depth_coordinate)
+
+
+@examples(80)
+@given(tri=st.lists(st.one_of(cone_vertex, cone_vertex, st.tuples(coordinate, coordinate, depth_coordinate)),
+                    min_size=3, max_size=3),
+       graze=st.one_of(st.just(1.0), st.just(1.0), st.floats(0.0, 1.0), st.sampled_from([1e-2, 1e-4, 0.0])),
+       through_eye=st.booleans())
+def test_triangles_straddling_the_near_plane_cover_their_visible_part(tri, graze, through_eye):
+    tri = np.array(tri)
+    tri[:, 1] *= graze                 # toward the plane y = 0 through the eye: grazing, edge-on at 0
+    if through_eye:
+        tri[0] = 0.0                   # a vertex exactly at the eye: clip w = 0
+    assume(np.linalg.norm(np.cross(tri[1] - tri[0], tri[2] - tri[0])) > 1e-9)
+    event("crosses the near plane" if (tri[:, 2] > -NEAR).any() and (tri[:, 2] < -NEAR).any() else "does not cross")
+    event("draws pixels" if check_eye_triangle(tri) else "draws nothing")
+
+
+def test_many_random_triangles_across_the_near_plane():
+    # The same check on 200 seeded triangles that all cross the near plane, a third of
+    # them grazing: most must draw, so the check above is not vacuous.
+    rng = np.random.default_rng(7)
+    drew = 0
+    for i in range(200):
+        z = np.array([rng.uniform(-4.0, -NEAR), rng.uniform(-NEAR, 1.0), rng.uniform(-4.0, 1.0)])
+        xy = rng.uniform(-1.0, 1.0, (3, 2)) * (np.abs(z)[:, None] + 0.05)
+        tri = np.column_stack((xy, z))
+        if i % 3 == 0:
+            tri[:, 1] *= 10.0 ** rng.uniform(-6, -1)
+        drew += check_eye_triangle(tri, depth_too=False)
+    assert drew > 100
 
 
 def test_a_triangle_through_the_eye_point_in_its_plane_draws_nothing_and_does_not_fail():
@@ -185,7 +214,7 @@ def test_the_eye_inside_a_sphere_sees_it_all_around(mode):
     depth, ids = buffers(sc)
     assert (ids >= 0).all()
     assert_finite_in_range(depth, 0.0, 1.0)
-    img = scanshade.render(sc, features=ALL_FEATURES)
+    img = render(sc)
     assert_finite_in_range(img, 0.0, 1.0)
 
 

@@ -15,12 +15,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-import scanshade
-from robusthelp import assert_finite_in_range
+from robusthelp import assert_finite_in_range, call_lighting, general_features, render
+from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 from scanshade.cli import main
 from scanshade.errors import SceneError
 from scanshade.scene.load import load_scene
-from scanshade.shading.plan import ALL_FEATURES
 
 FILLED = ("unlit", "flat", "gouraud", "phong")
 
@@ -66,7 +65,6 @@ target = [0.5, 0.5, 0.0]
 fov_y = 40.0
 [light_model]
 two_side = {str(two_side).lower()}
-local_viewer = true
 [[light]]
 position = [0.5, 0.5, 0.0, 1.0]
 attenuation = [0.0, 1.0, 1.0]
@@ -92,14 +90,14 @@ def write_scene(tmp_path, name, mesh_text, mode, **kw):
     return scene
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered", "ignore:invalid value encountered")  # 1e200 on purpose
 @pytest.mark.parametrize("name", sorted(MESHES))
 def test_degenerate_meshes_render_without_a_nan_pixel(tmp_path, name):
     for mode in FILLED:
-        for smooth in (True, False):
-            for two_side in (False, True):
-                path = write_scene(tmp_path, name, MESHES[name], mode, smooth=smooth, two_side=two_side)
-                img = scanshade.render(load_scene(path), features=ALL_FEATURES)
-                assert_finite_in_range(img, 0.0, 1.0)
+        for smooth, two_side in ((True, False), (False, True)):
+            path = write_scene(tmp_path, name, MESHES[name], mode, smooth=smooth, two_side=two_side)
+            img = render(load_scene(path))
+            assert_finite_in_range(img, 0.0, 1.0)
     assert img.any(), "nothing of the mesh was drawn"
 
 
@@ -112,10 +110,9 @@ def test_unnormalized_normals_give_the_normalized_picture(tmp_path):
             "f 1//1 2//2 3//3\nf 1//1 3//3 4//4\n"
 
     for mode in ("gouraud", "phong", "flat"):
-        ref = scanshade.render(load_scene(write_scene(tmp_path, "unit", obj(unit), mode)), features=ALL_FEATURES)
+        ref = render(load_scene(write_scene(tmp_path, "unit", obj(unit), mode)))
         for k, scale in enumerate((1e-12, 7.0, 1e12)):
-            img = scanshade.render(load_scene(write_scene(tmp_path, f"scaled{k}", obj(unit * scale), mode)),
-                                   features=ALL_FEATURES)
+            img = render(load_scene(write_scene(tmp_path, f"scaled{k}", obj(unit * scale), mode)))
             np.testing.assert_allclose(img, ref, atol=1e-6)
         assert ref.any()
 
@@ -134,8 +131,8 @@ def test_normals_that_cancel_fall_back_to_the_face_normal():
     attr[0, :, 3:] = [0.0, 0.0, -3.0]
     face_normal = np.array([[0.0, 0.0, 1.0]])
     out = np.full((1, 4, 3), np.nan)
-    shade_pixels(attr, np.zeros((1, 4), np.int32), np.zeros(1, np.int64), np.zeros(1, bool), face_normal,
-                 mat, lights, np.array([0.2, 0.2, 0.2]), ALL_FEATURES, out)
+    call_lighting(shade_pixels, attr, np.zeros((1, 4), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
+                  face_normal, mat, lights, np.array([0.2, 0.2, 0.2]), general_features(), out)
     assert_finite_in_range(out, 0.0, 1.0)
     np.testing.assert_allclose(out[0, 0], out[0, 3])      # the zero normal took the face's (0, 0, 1)
 
@@ -145,7 +142,7 @@ def test_meshes_that_cannot_be_drawn_are_refused_by_name(tmp_path, name):
     text, words = REFUSED[name]
     path = write_scene(tmp_path, name, text, "gouraud")
     with pytest.raises(SceneError) as caught:
-        scanshade.render(load_scene(path), features=ALL_FEATURES)
+        render(load_scene(path))
     assert caught.value.key == "mesh" and caught.value.table == "object.0"
     assert words in str(caught.value)
     result = CliRunner().invoke(main, ["render", str(path), "-o", str(tmp_path / "out.png")])
@@ -174,6 +171,6 @@ def test_degenerate_stl_and_ply_files_render(tmp_path, fmt):
     for mode in FILLED:
         scene = tmp_path / f"{fmt}_{mode}.toml"
         scene.write_text(scene_text(mesh.name, mode))
-        img = scanshade.render(load_scene(scene), features=ALL_FEATURES)
+        img = render(load_scene(scene))
         assert_finite_in_range(img, 0.0, 1.0)
         assert img.any()

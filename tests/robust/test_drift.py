@@ -3,7 +3,7 @@
 The stepped value at every covered pixel is compared with the exact
 interpolant of the snapped triangle (barycentric weights from exact integer
 edge functions). Bounds: within 1e-4 of the value range in the renderer's
-own float32 buffers (the issue's bound), and within the float64 bound of
+own float32 buffers (the required bound), and within the float64 bound of
 raster/scanline.py's precision essay, 12u (max|c_i| + r) screen-linear and
 60u max|c_i| w_max / w_min perspective, when the attribute buffer is float64
 (the reference's own rounding, below 6u max|c_i|, is allowed on top).
@@ -15,6 +15,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from robusthelp import assert_finite_in_range, barycentric_grid, examples, raster_fixed, snapped
+from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 
 U = 2.0 ** -53
 LONG = 16384

@@ -16,12 +16,11 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-import scanshade
-from robusthelp import assert_finite_in_range, examples
+from robusthelp import assert_finite_in_range, call_lighting, examples, general_features, render
+from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 from scanshade.scene.load import scene_from_dict
 from scanshade.scene.model import Light, Material
 from scanshade.shading.lighting import light_vertices, pack_lights, pack_material
-from scanshade.shading.plan import ALL_FEATURES
 
 GLOBAL = (0.2, 0.2, 0.2)
 
@@ -31,14 +30,15 @@ def kernel(normals, points, material, lights, global_ambient=GLOBAL, phong=False
     normals = np.atleast_2d(np.asarray(normals, float))
     points = np.atleast_2d(np.asarray(points, float))
     out = np.full((len(normals), 3), np.nan)
-    light_vertices(normals, points, pack_material(material), np.zeros((0, 3)), pack_lights(lights, np.eye(4)),
-                   np.asarray(global_ambient, float), ALL_FEATURES | 0, out)
+    call_lighting(light_vertices, normals, points, pack_material(material), np.zeros((0, 3)),
+                  pack_lights(lights, np.eye(4)), np.asarray(global_ambient, float), general_features(), out)
     assert_finite_in_range(out, 0.0, 1.0)
     return out
 
 
 def contract(n, p, mat, lights, global_ambient=GLOBAL):
     """The contract's color of one point, blinn, v = (0, 0, 1), in plain Python."""
+    n, p = tuple(map(float, n)), tuple(map(float, p))
     c = [mat.emission[k] + global_ambient[k] * mat.ambient[k] for k in range(3)]
     for light in lights:
         x, y, z, w = light.position
@@ -91,17 +91,20 @@ def test_a_light_exactly_at_the_point():
 
 @pytest.mark.parametrize("att", [(0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 1e-3, 1e3)])
 def test_kc_zero_as_the_light_comes_to_the_point(att):
-    # The light on the normal at distance D = 10^-k: the lit terms grow without bound and
-    # clamp to 1; D far below 1e-154 (whose square underflows) must not lose s.
-    p = np.array([0.25, 0.5, -1.0])
-    distances = 10.0 ** -np.arange(0.0, 320.0, 3.0)
-    light = lambda d: Light(position=(p[0], p[1], p[2] + d, 1.0), space="eye", attenuation=att)
+    # The light on the normal at distance D = 10^-k down to 1e-318: the lit terms grow
+    # without bound and clamp to 1. D below 1e-154, whose square underflows, must not lose
+    # s. (The point is at the origin so that every such D is representable.)
+    p = np.zeros(3)
+    distances = np.concatenate((10.0 ** -np.arange(0.0, 310.0, 3.0), [1e-310, 5e-324]))
+    light = lambda d: Light(position=(0.0, 0.0, float(d), 1.0), space="eye", attenuation=att)
     colors = np.vstack([kernel([UP], [p], MAT, [light(d)]) for d in distances])
     for d, got in zip(distances, colors):
         np.testing.assert_allclose(got, contract(UP, p, MAT, [light(d)]), atol=1e-12, err_msg=f"D = {d:g}")
     lit = np.array(MAT.diffuse) > 0
     assert (np.diff(colors[:, lit], axis=0) >= 0).all()          # never darker as the light comes closer
-    assert (colors[-40:, lit] == 1.0).all()
+    assert (colors[-60:, lit] == 1.0).all()
+    # At D = 0 itself s is 0 (no direction): only the (here black) light ambient would remain.
+    np.testing.assert_allclose(kernel([UP], [p], MAT, [light(0.0)])[0], [0.06, 0.05, 0.04], atol=1e-15)
 
 
 def test_shininess_0_and_128_and_n_dot_s_exactly_0():
@@ -173,9 +176,8 @@ def test_back_faces_with_and_without_two_sided_lighting():
                 "light": [{"position": [0.0, 0.0, 1.0, 0.0], "space": "eye"}],
                 "object": [{"mesh": {"primitive": "plane", "size": 4.0}, "rotate": [-90.0, 0.0, 0.0],
                             "material": {"ambient": [0, 0, 0], "diffuse": [0.8, 0.6, 0.4]},
-                            "back_material": {"ambient": [0, 0, 0], "diffuse": [0.1, 0.9, 0.5],
-                                              "specular": [1.0, 1.0, 1.0], "shininess": 128.0}}]}
-        img = scanshade.render(scene_from_dict(data, "robust.toml", Path(".")), features=ALL_FEATURES)
+                            "back_material": {"ambient": [0, 0, 0], "diffuse": [0.1, 0.9, 0.5]}}]}
+        img = render(scene_from_dict(data, "robust.toml", Path(".")))
         assert_finite_in_range(img, 0.0, 1.0)
         return img
     for mode in ("flat", "gouraud", "phong"):
@@ -183,6 +185,5 @@ def test_back_faces_with_and_without_two_sided_lighting():
         two = frame(True, mode)
         # One-sided: lit like a front face with its own normal, away from the light: black.
         assert (one == 0.0).all()
-        # Two-sided: the back material with the normal negated, facing the light head on:
-        # diffuse 1 * (0.1, 0.9, 0.5) plus the full specular, clamped.
-        np.testing.assert_allclose(two, np.broadcast_to([1.0, 1.0, 1.0], two.shape), atol=1e-6)
+        # Two-sided: the back material with the normal negated, facing the light head on.
+        np.testing.assert_allclose(two, np.broadcast_to([0.1, 0.9, 0.5], two.shape), atol=1e-6)

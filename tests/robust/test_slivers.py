@@ -9,11 +9,14 @@ also within the precision essay's bound of the exact rational interpolant,
 vertices reach into the guard band.
 """
 
+from fractions import Fraction
+
 import numpy as np
 from hypothesis import given, strategies as st
 
-from robusthelp import (_egcd, assert_finite_in_range, cover_once, covered_exact, examples, exact_barycentric,
+from robusthelp import (assert_finite_in_range, cover_once, covered_exact, egcd, examples, exact_barycentric,
                         lattice_slivers, raster_fixed, snapped, thin_triangles)
+from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 
 U = 2.0 ** -53
 W = H = 32
@@ -36,17 +39,22 @@ def check_triangle(fixed, z, w, attrs, perspective):
 
 
 def exact_errors(fixed, z, attrs, mask):
-    """(depth error, attribute error) of a float64 screen-linear raster against exact rationals."""
+    """(depth error, attribute error) of a screen-linear raster against exact rationals.
+
+    Attributes go to a float64 buffer, so their error is the stepping's own;
+    depth is always stored in float32.
+    """
     buf = np.zeros((H, W, attrs.shape[1]))
     depth, _, ids, _ = raster_fixed(fixed, [[0, 1, 2]], W, H, z=z, attrs=attrs, perspective=False,
                                     attr_buf=buf)
     assert ((ids >= 0) == mask).all()
-    worst_a = 0.0
+    worst_z = worst_a = 0.0
     for y, x in zip(*np.nonzero(mask)):
         lam = exact_barycentric(fixed, (0, 1, 2), x, y)
-        exact = np.array([float(sum(l * float(v) for l, v in zip(lam, attrs[:, c]))) for c in range(attrs.shape[1])])
+        exact = [float(sum(l * Fraction(float(v)) for l, v in zip(lam, attrs[:, c]))) for c in range(attrs.shape[1])]
         worst_a = max(worst_a, float(np.abs(buf[y, x] - exact).max()))
-    return worst_a
+        worst_z = max(worst_z, abs(float(depth[y, x]) - float(sum(l * Fraction(float(v)) for l, v in zip(lam, z)))))
+    return worst_z, worst_a
 
 
 @examples(150)
@@ -63,18 +71,20 @@ def test_lattice_slivers_with_far_vertices_stay_exact(fixed, z, a, perspective):
     z, attrs = np.array(z), np.array(a)
     mask = check_triangle(fixed, z, np.array([1.0, 2.0, 4.0]), attrs, perspective)
     if mask.any() and not perspective:
+        err_z, err_a = exact_errors(fixed, z, attrs, mask)
         r = np.ptp(attrs, axis=0).max()
-        assert exact_errors(fixed, z, attrs, mask) <= 12 * U * (np.abs(attrs).max() + r) + 4 * U
+        assert err_a <= 12 * U * (np.abs(attrs).max() + r) + 4 * U     # + the reference's own rounding
+        assert err_z <= 2.0 ** -24 + 12 * U * 2                          # + float32's half ulp below 1
 
 
 def test_the_thinnest_covering_sliver_reaching_across_the_guard_band():
     # Doubled area 1 (in 1/256 px units), 2^19 px long, a vertex on the center of pixel (5, 7):
-    # gradients of about 2^38 per pixel. Before each row was anchored from exact edge
+    # gradients of about 2^35 per pixel. Before each row was anchored from exact edge
     # functions, depth here could come out as -2.0 or 4.0 and the pixel be lost to the depth test.
     c = np.array([5 * 256 + 128, 7 * 256 + 128])
     d = np.array([2 ** 27 - 1, 2 ** 26 - 1])          # coprime: no other lattice point on the long edge
     assert np.gcd(*d) == 1
-    _, x, y = _egcd(int(d[0]), int(d[1]))
+    _, x, y = egcd(int(d[0]), int(d[1]))
     z = np.array([0.1, 0.9, 0.5])
     attrs = np.array([[0.0], [1.0], [0.25]])
     drawn = 0

@@ -12,6 +12,7 @@ functions.
 """
 
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from hypothesis import assume, given, strategies as st
 from scipy.spatial import ConvexHull
 
 from robusthelp import cover_once, examples, exact_count, polygon_sides, snapped
+from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 
 from scanshade import pipeline
 from scanshade.geometry import transform
@@ -136,7 +138,9 @@ def convex_scenes(draw, folder):
         n = draw(st.integers(4, 40))
         points = rng.normal(size=(n, 3))
         points /= np.linalg.norm(points, axis=1, keepdims=True)
-        path = Path(tempfile.mkstemp(suffix=".obj", dir=folder)[1])
+        handle, name = tempfile.mkstemp(suffix=".obj", dir=folder)   # a new name: no mesh cache can mix them up
+        os.close(handle)
+        path = Path(name)
         path.write_text(convex_obj(points))
         mesh = path.name
     elif source == "sphere":

@@ -6,9 +6,10 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from scanshade.errors import NotSupportedYet, SceneError
+from scanshade.errors import SceneError
 from scanshade.scene.load import load_scene, scene_from_dict
 
 OBJ = "[[object]]\n"
@@ -66,6 +67,24 @@ ERRORS = [
     _case("background-string", "[render]\nbackground = [0, 'a', 0]\n" + OBJ, "render", "background",
           "color"),
     _case("texture-number", OBJ + "texture = 5\n", "object.0", "texture", "string"),
+    _case("texture-missing", OBJ + "texture = 'wood.png'\n", "object.0", "texture", "cannot read texture"),
+    _case("shadows-string", "[render]\nshadows = 'yes'\n" + OBJ, "render", "shadows", "true or false"),
+    _case("cast-shadows-int", "[[light]]\ncast_shadows = 1\n" + OBJ, "light.0", "cast_shadows",
+          "true or false"),
+    _case("separate-specular-string", "[light_model]\nseparate_specular = 'on'\n" + OBJ, "light_model",
+          "separate_specular", "true or false"),
+    _case("shadow-map-size-15", "[[light]]\nshadow_map_size = 15\n" + OBJ, "light.0", "shadow_map_size",
+          "16..8192"),
+    _case("shadow-map-size-8193", "[[light]]\nshadow_map_size = 8193\n" + OBJ, "light.0", "shadow_map_size",
+          "16..8192"),
+    _case("shadow-map-size-float", "[[light]]\nshadow_map_size = 512.0\n" + OBJ, "light.0", "shadow_map_size",
+          "an integer"),
+    _case("shadow-softness-9", "[[light]]\nshadow_softness = 9\n" + OBJ, "light.0", "shadow_softness", "0..8"),
+    _case("shadow-softness-negative", "[[light]]\nshadow_softness = -1\n" + OBJ, "light.0", "shadow_softness",
+          "0..8"),
+    _case("shadow-bias-negative", "[[light]]\nshadow_bias = -0.001\n" + OBJ, "light.0", "shadow_bias", "0..1"),
+    _case("typo-shadow-key", "[[light]]\nshadow_size = 512\n" + OBJ, "light.0", "shadow_size",
+          'did you mean "shadow_map_size"'),
     # ranges
     _case("width-0", "[render]\nwidth = 0\n" + OBJ, "render", "width", "1..16384"),
     _case("width-16385", "[render]\nwidth = 16385\n" + OBJ, "render", "width", "1..16384"),
@@ -213,35 +232,41 @@ def test_validation_error(tmp_path, text, table, key, word):
     assert (f"[{table}] {key}:" if table else f"(top level) {key}:") in message
     assert word in message
     assert "\n" not in message
-    assert not isinstance(error, NotSupportedYet)
 
 
-NOT_YET = [
-    pytest.param("[render]\nshadows = true\n" + OBJ, "render", "shadows", id="shadows"),
-    pytest.param("[[light]]\n[[light]]\ncast_shadows = true\n" + OBJ, "light.1", "cast_shadows",
-                 id="cast-shadows"),
-    pytest.param(OBJ + "texture = 'wood.png'\n", "object.0", "texture", id="texture"),
-    pytest.param(OBJ + "material = { diffuse = [1, 1, 1, 0.5] }\n", "object.0.material", "diffuse",
-                 id="alpha"),
-    pytest.param(OBJ + "back_material = { diffuse = [1, 1, 1, 0] }\n", "object.0.back_material",
-                 "diffuse", id="back-alpha"),
-]
-
-
-@pytest.mark.parametrize("text, table, key", NOT_YET)
-def test_not_supported_yet(tmp_path, text, table, key):
-    with pytest.raises(NotSupportedYet) as caught:
-        _load(tmp_path, text)
-    assert (caught.value.table, caught.value.key) == (table, key)
-    assert str(caught.value).endswith("is not supported yet")
-    assert "scene.toml" in str(caught.value)
-
-
-def test_not_yet_keys_are_accepted_with_their_defaults(tmp_path):
+def test_effect_keys_and_their_defaults(tmp_path):
     scene = _load(tmp_path, "[render]\nshadows = false\n[[light]]\ncast_shadows = false\n"
                             "[[object]]\ntexture = ''\nmaterial = { diffuse = [1, 1, 1, 1] }\n")
     assert scene.render.shadows is False and scene.lights[0].cast_shadows is False
     assert scene.objects[0].texture == "" and scene.objects[0].material.alpha == 1.0
+    light = scene.lights[0]
+    assert (light.shadow_map_size, light.shadow_softness, light.shadow_bias) == (1024, 1.0, 0.002)
+    assert scene.light_model.separate_specular is False
+
+
+def test_effect_keys_are_read(tmp_path):
+    import imageio.v3 as iio
+
+    (tmp_path / "maps").mkdir()
+    iio.imwrite(tmp_path / "maps" / "wood.png", np.zeros((2, 3, 3), np.uint8))
+    scene = _load(tmp_path, "[render]\nshadows = true\n[light_model]\nseparate_specular = true\n"
+                            "[[light]]\ncast_shadows = true\nshadow_map_size = 512\nshadow_softness = 0\n"
+                            "shadow_bias = 0.01\n[[object]]\ntexture = 'maps/wood.png'\n"
+                            "texture_filter = 'nearest'\nmaterial = { diffuse = [1, 1, 1, 0.25] }\n"
+                            "back_material = { diffuse = [1, 1, 1, 0] }\n")
+    light, obj = scene.lights[0], scene.objects[0]
+    assert scene.render.shadows and light.cast_shadows and scene.light_model.separate_specular
+    assert (light.shadow_map_size, light.shadow_softness, light.shadow_bias) == (512, 0.0, 0.01)
+    assert obj.texture == str(tmp_path / "maps" / "wood.png") and obj.texture_filter == "nearest"
+    assert obj.material.alpha == 0.25 and obj.back_material.alpha == 0.0
+
+
+def test_a_texture_that_is_not_an_image_names_the_key(tmp_path):
+    (tmp_path / "notes.png").write_text("not an image", encoding="utf-8")
+    with pytest.raises(SceneError) as caught:
+        _load(tmp_path, OBJ + "texture = 'notes.png'\n")
+    assert (caught.value.table, caught.value.key) == ("object.0", "texture")
+    assert "notes.png" in str(caught.value) and "\n" not in str(caught.value)
 
 
 def test_toml_syntax_error(tmp_path):
@@ -415,3 +440,17 @@ def test_scene_from_dict_uses_base_dir_and_leaves_data_alone(tmp_path):
 def test_scene_from_dict_errors_name_the_source(tmp_path):
     with pytest.raises(SceneError, match=r"^sweep\.toml\[3\]: \[camera\] far:"):
         scene_from_dict({"camera": {"far": 0.01}, "object": [{}]}, "sweep.toml[3]", tmp_path)
+
+
+def test_scene_notes_document_the_added_keys_with_their_defaults(tmp_path):
+    import re
+    import tomllib
+
+    notes = (Path(__file__).resolve().parents[2] / "docs" / "scene-notes.md").read_text(encoding="utf-8")
+    (block,) = [b for b in re.findall(r"```toml\n(.*?)```", notes, flags=re.S) if "shadow_map_size" in b]
+    documented = tomllib.loads(block)
+    scene = _load(tmp_path, "[[light]]\n" + OBJ)
+    for key, value in documented["light_model"].items():
+        assert getattr(scene.light_model, key) == value, key
+    for key, value in documented["light"][0].items():
+        assert getattr(scene.lights[0], key) == value, key

@@ -21,7 +21,10 @@ EXPECTED = {
     "diffuse_spheres.toml": {"global ambient"},                             # a directional light, no specular
     "specular_grid.toml": {"specular", "global ambient"},                   # a directional light, shiny spheres
     "two_lights.toml": {"local lights", "specular", "local viewer", "global ambient"},
-    "desk_lamp.toml": {"local lights", "attenuation", "spotlights", "specular", "global ambient"},
+    # a local spotlight and a directional light, both casting shadows; the bulb emits; a wood
+    # texture, a glass, and the varnish's highlight added after the texture
+    "desk_lamp.toml": {"local lights", "attenuation", "spotlights", "specular", "global ambient", "emission",
+                       "shadows", "textures", "transparency", "separate specular"},
 }
 
 
@@ -92,3 +95,30 @@ def test_the_diffuse_only_variant_has_no_pow_sqrt_or_division(tmp_path):
     assert rows[0] == [0, 0, 0]
     pow_full, sqrt_full, div_full = rows[ALL_FEATURES]
     assert pow_full >= 2 and sqrt_full >= 2 and div_full >= 2
+
+
+def test_explain_shows_each_effect_per_light_and_per_object():
+    from scanshade.shading.plan import explain
+
+    text = explain(scanshade.load_scene(SCENES / "desk_lamp.toml"))
+    lines = text.splitlines()
+    assert "not in this release" not in text
+    effects = next(line for line in lines if line.startswith("effects:"))
+    assert "shadows of light 0, 1" in effects and "textures on object 0" in effects and "transparency" in effects
+    light0 = next(line for line in lines if line.startswith("light 0:"))
+    light1 = next(line for line in lines if line.startswith("light 1:"))
+    assert "perspective map fit to the cone" in light0 and "PCF radius 1.5 texel" in light0
+    assert "orthographic map fit to the scene" in light1
+    top = next(line for line in lines if line.startswith("object 0:"))
+    assert "texture wood.png 256x256 (trilinear)" in top
+    glass = lines[-1]
+    assert glass.startswith("object 13:") and "blended (opacity 0.35)" in glass
+    plain = explain(scanshade.load_scene(SCENES / "teapot.toml"))
+    assert "effects: none" in plain
+
+
+def test_effect_bits_follow_the_scene_even_on_the_general_path():
+    scene = scanshade.load_scene(SCENES / "desk_lamp.toml")
+    bits = plan.general_features(scene)
+    assert bits & plan.EFFECTS == make_plan(scene).features & plan.EFFECTS == plan.EFFECTS
+    assert plan.general_features(scanshade.load_scene(SCENES / "teapot.toml")) & plan.EFFECTS == 0

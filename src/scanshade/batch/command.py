@@ -16,7 +16,7 @@ import click
 
 from scanshade.errors import SceneError
 
-from .jobs import Batch, BatchError, Job, Summary, cpu_count
+from .jobs import Batch, BatchError, Job, Summary, cpu_count, scene_inputs
 
 # The render command's choices (kept here so that this module never imports the CLI's).
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
@@ -96,18 +96,30 @@ def _report(summary: Summary) -> None:
                f"in {summary.seconds:.1f} s{engine}")
 
 
-def _finish(summary: Summary) -> None:
-    sys.exit(1 if summary.failed else 0)
+def _sheet(batch: Batch, out_dir: Path, force: bool, layout: dict) -> bool:
+    """Write the contact sheet; a failure is reported like a failed image."""
+    from .sheet import SHEET_NAME, save_sheet
 
-
-def _sheet(path: Path, batch: Batch, force: bool, **layout) -> None:
-    from .sheet import save_sheet
-
+    path = out_dir / SHEET_NAME
     try:
         if save_sheet(path, batch, force=force, **layout):
             click.echo(f"wrote {path}")
+        return True
     except OSError as error:
-        _fail(f"{path}: cannot write the contact sheet: {error.strerror or error}")
+        click.echo(f"scanshade: failed: {path}: cannot write the contact sheet: {error.strerror or error}",
+                   err=True)
+        return False
+
+
+def _render_all(job_list: list[Job], out_dir: Path, force: bool, jobs: int | None, scheduler: str | None,
+                sheet: dict | None = None) -> None:
+    """Render, then the contact sheet (``sheet``: its layout), report, and exit 0 or 1."""
+    _output_folder(out_dir)
+    batch = Batch(job_list, force=force)
+    summary = _run(batch, jobs, scheduler)
+    sheet_ok = _sheet(batch, out_dir, force, sheet) if sheet is not None else True
+    _report(summary)
+    sys.exit(0 if sheet_ok and not summary.failed else 1)
 
 
 @click.command()
@@ -125,7 +137,7 @@ def materials(out_dir, size, shading, specular, jobs, force, scheduler, extra):
     Example:
       scanshade materials -o materials/ --materials my_materials.toml
     """
-    from .materials import SHEET_NAME, material_jobs
+    from .materials import material_jobs
     from .sheet import columns_for
 
     try:
@@ -133,13 +145,8 @@ def materials(out_dir, size, shading, specular, jobs, force, scheduler, extra):
                                  shading=shading or "phong", specular=specular)
     except SceneError as error:
         _fail(str(error))
-    _output_folder(out_dir)
-    batch = Batch(job_list, force=force)
-    summary = _run(batch, jobs, scheduler)
-    _sheet(out_dir / SHEET_NAME, batch, force, columns=columns_for(len(job_list)),
-           labels=[job.name for job in job_list])
-    _report(summary)
-    _finish(summary)
+    _render_all(job_list, out_dir, force, jobs, scheduler,
+                sheet={"columns": columns_for(len(job_list)), "labels": [job.name for job in job_list]})
 
 
 @click.command()
@@ -157,26 +164,19 @@ def sweep(sweep_file, out_dir, size, shading, specular, jobs, force, scheduler):
     Example:
       scanshade sweep scenes/sweeps/sweep_specular.toml -o specular/
     """
-    from .sweep import SHEET_NAME, load_sweep, sheet_labels, sweep_jobs
+    from .sweep import load_sweep, sheet_labels, sweep_jobs
 
     try:
         plan = load_sweep(sweep_file)
     except SceneError as error:
         _fail(str(error))
     job_list = sweep_jobs(plan, out_dir, shading=shading, specular=specular, size=size)
-    _output_folder(out_dir)
-    batch = Batch(job_list, force=force)
-    summary = _run(batch, jobs, scheduler)
-    _sheet(out_dir / SHEET_NAME, batch, force, **sheet_labels(plan))
-    _report(summary)
-    _finish(summary)
+    _render_all(job_list, out_dir, force, jobs, scheduler, sheet=sheet_labels(plan))
 
 
 def scene_jobs(scenes, out_dir: Path, *, shading=None, specular=None, size=None) -> list[Job]:
     """One job per scene file, out_dir/STEM.png; a scene that does not load is a failed job."""
     from scanshade.scene.load import load_scene
-
-    from .jobs import scene_inputs
 
     taken: dict[str, Path] = {}
     jobs = []
@@ -212,7 +212,4 @@ def batch(scenes, out_dir, size, shading, specular, jobs, force, scheduler):
       scanshade batch scenes/*.toml -o renders/ --size 320x240
     """
     job_list = scene_jobs(scenes, out_dir, shading=shading, specular=specular, size=size)
-    _output_folder(out_dir)
-    summary = _run(Batch(job_list, force=force), jobs, scheduler)
-    _report(summary)
-    _finish(summary)
+    _render_all(job_list, out_dir, force, jobs, scheduler)

@@ -24,8 +24,8 @@ from scanshade.scene.load import scene_from_dict
 from scanshade.scene.materials import PRESETS
 
 from .jobs import Job
+from .sheet import SHEET_NAME
 
-SHEET_NAME = "contact_sheet.png"
 _NAME = re.compile(r"[A-Za-z0-9_-]+")
 
 STAGE = {

@@ -25,6 +25,7 @@ from scanshade.output import write_atomic
 
 from . import font
 
+SHEET_NAME = "contact_sheet.png"
 BACKGROUND = (38, 38, 42)
 INK = (235, 235, 235)
 FAILED = (120, 30, 30)

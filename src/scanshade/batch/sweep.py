@@ -39,7 +39,6 @@ from scanshade.scene.load import PRIMITIVES, scene_from_dict
 from .jobs import Job, scene_inputs
 from .sheet import columns_for
 
-SHEET_NAME = "contact_sheet.png"
 _TABLES = ("base", "scene", "sweep")
 
 

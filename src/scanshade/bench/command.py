@@ -59,7 +59,7 @@ def _fail(message: str) -> None:
 def _run_with_progress(scene, modes, tessellations, size, repeat):
     from scanshade.bench.run import bench_steps, run_bench
 
-    total = bench_steps(modes, tessellations)
+    total = bench_steps(modes, tessellations, repeat)
     with click.progressbar(length=total, label="bench", file=sys.stderr,
                            show_pos=True, item_show_func=lambda item: item or "") as bar:
         started = []

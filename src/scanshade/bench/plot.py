@@ -54,6 +54,7 @@ def plot_tradeoff(bench: dict, path, region: str = "interior") -> None:
     # x in axes fractions, y in data: the label stays at the left end of the line.
     ax.text(0.01, TARGET_RMSE, "1/255", transform=ax.get_yaxis_transform(), fontsize=7, color="grey",
             va="bottom")
+    _plain_ticks(ax.xaxis)
     ax.set_xlabel("median time per frame (ms)")
     ax.set_ylabel(f"RMSE against the exact reference ({region} pixels)")
     w, h = bench["size"]
@@ -63,6 +64,18 @@ def plot_tradeoff(bench: dict, path, region: str = "interior") -> None:
     fig.tight_layout()
     save_small(fig, path)
     plt.close(fig)
+
+
+def _plain_ticks(axis) -> None:
+    """Milliseconds as 50, 100, 200, not 5 x 10^1: minor ticks labelled at 2 and 5 of each decade."""
+    from matplotlib.ticker import FuncFormatter
+
+    def label(value, _):
+        lead = value / 10 ** math.floor(math.log10(value)) if value > 0 else 0
+        return f"{value:g}" if round(lead) in (1, 2, 5) else ""
+
+    axis.set_major_formatter(FuncFormatter(label))
+    axis.set_minor_formatter(FuncFormatter(label))
 
 
 def save_small(fig, path) -> None:

@@ -96,12 +96,25 @@ class Reference:
 
 
 def measured_kind(scene) -> str:
-    """The first object's primitive, if the reference knows its exact surface."""
-    mesh = scene.objects[0].mesh
+    """The first object's primitive, if the reference knows its exact surface and its picture.
+
+    The reference evaluates the lighting equation alone: a texture, a
+    translucent material or shadows would change the render in ways it
+    does not model, so such a scene is refused rather than mismeasured.
+    """
+    obj = scene.objects[0]
+    mesh = obj.mesh
     if mesh.primitive not in EXACT_PRIMITIVES:
         what = f"primitive {mesh.primitive!r}" if mesh.primitive else f"mesh file {mesh.path.name!r}"
         raise BenchError(f"{scene.source}: [object.0] mesh: the benchmark needs an exact surface "
                          f"({', '.join(EXACT_PRIMITIVES)}) as the first object, got {what}")
+    unmodelled = [("object.0", "texture", bool(getattr(obj, "texture", ""))),
+                  ("object.0", "material", getattr(obj.material, "alpha", 1.0) < 1.0),
+                  ("render", "shadows", bool(getattr(scene.render, "shadows", False)))]
+    for table, key, present in unmodelled:
+        if present:
+            raise BenchError(f"{scene.source}: [{table}] {key}: the benchmark's reference is the lit surface "
+                             "alone (no texture, transparency or shadows)")
     return mesh.primitive
 
 

@@ -4,11 +4,16 @@ First each shading variant renders once at the coarsest tessellation,
 before anything else has run its kernels: that render pays for compiling
 them (or loading them from Numba's cache), and its excess over the same
 render's median is reported on its own, never mixed into the timings.
-Then for each variant and tessellation the scene is rendered once to warm
-up, once more on a contrasting background to learn the render's coverage,
-and `repeat` times under RenderStats; the median, min and max of each
-stage are kept. The error comes from the warm-up image: rendering is
-deterministic, so every run draws the same pixels.
+Then every variant at every tessellation is rendered once to warm up
+(its error comes from that image: rendering is deterministic, so every
+run draws the same pixels) and once more on a contrasting background to
+learn the render's coverage.
+
+The timed renders run in `repeat` rounds, each round rendering every
+variant at every tessellation once, in a shuffled order: other work on
+the machine comes in bursts, and a burst then slows every configuration
+alike instead of a few that happened to run through it. The median, min
+and max of each stage over the rounds are kept.
 
 Only the scene's first object is drawn, since it is the one the reference
 knows exactly.
@@ -21,6 +26,7 @@ import json
 import math
 import os
 import platform
+import random
 import statistics
 import time
 from dataclasses import dataclass
@@ -114,21 +120,35 @@ def _spread(samples) -> dict[str, float]:
     return {"median": statistics.median(samples), "min": min(samples), "max": max(samples)}
 
 
-def measure(scene, reference, repeat: int) -> dict:
-    """One variant at one tessellation: its warm-up time, timings and errors."""
+def measure_error(scene, reference) -> dict:
+    """One variant at one tessellation, rendered once: warm-up time, counts and errors."""
     image, stats, warmup = _timed(scene)
-    errors = compare(image, reference, render_coverage(scene, image))
-    runs = [_timed(scene)[1:] for _ in range(repeat)]
-    time_s = {"total": _spread([total for _, total in runs])}
-    for stage in STAGES:
-        time_s[stage] = _spread([s.seconds.get(stage, 0.0) for s, _ in runs])
     return {"triangles": stats.triangles, "clipped_triangles": stats.clipped_triangles,
-            "fragments": stats.fragments, "warmup_seconds": warmup, "seconds": time_s, "error": errors}
+            "fragments": stats.fragments, "warmup_seconds": warmup,
+            "error": compare(image, reference, render_coverage(scene, image))}
 
 
-def bench_steps(modes, tessellations) -> int:
-    """How many steps run_bench reports: first calls, the reference, each variant and tessellation."""
-    return 2 + len(variants(modes)) * len(tessellations)
+def timing_rounds(scenes: dict, repeat: int, step, seed: int = 0) -> dict:
+    """{key: {stage: {median, min, max}}} from `repeat` shuffled rounds over every scene."""
+    samples = {key: [] for key in scenes}
+    order = list(scenes)
+    shuffle = random.Random(seed).shuffle
+    for round_index in range(repeat):
+        step(f"timing round {round_index + 1}/{repeat}")
+        shuffle(order)
+        for key in order:
+            samples[key].append(_timed(scenes[key])[1:])
+    out = {}
+    for key, runs in samples.items():
+        out[key] = {"total": _spread([total for _, total in runs])}
+        for stage in STAGES:
+            out[key][stage] = _spread([s.seconds.get(stage, 0.0) for s, _ in runs])
+    return out
+
+
+def bench_steps(modes, tessellations, repeat: int) -> int:
+    """How many steps run_bench reports: first calls, the reference, each configuration, each round."""
+    return 2 + len(variants(modes)) * len(tessellations) + repeat
 
 
 def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=None,
@@ -147,15 +167,18 @@ def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=N
     first = {v.name: _timed(shaded(tessellated(scene, coarsest), v))[2] for v in variants(modes)}
     step("reference")
     reference = reference_image(scene)
-    results, compile_s = [], {}
+    scenes, rows = {}, {}
     for variant in variants(modes):
         for n in sorted(tessellations):
             step(f"{variant.name} N={n}")
-            row = {"mode": variant.name, "tessellation": n,
-                   **measure(shaded(tessellated(scene, n), variant), reference, repeat)}
-            if n == coarsest:
-                compile_s[variant.name] = max(first[variant.name] - row["seconds"]["total"]["median"], 0.0)
-            results.append(row)
+            key = (variant.name, n)
+            scenes[key] = shaded(tessellated(scene, n), variant)
+            rows[key] = {"mode": variant.name, "tessellation": n, **measure_error(scenes[key], reference)}
+    for key, seconds in timing_rounds(scenes, repeat, step).items():
+        rows[key]["seconds"] = seconds
+    compile_s = {name: max(first[name] - rows[(name, coarsest)]["seconds"]["total"]["median"], 0.0)
+                 for name in first}
+    results = list(rows.values())
     return {
         "scene": Path(scene.source).name,
         "primitive": kind,
@@ -251,7 +274,7 @@ def _g(x: float) -> str:
 def _header(bench: dict) -> list[str]:
     ref = bench["reference"]
     lines = [f"{bench['scene']}: {bench['primitive']} at {bench['size'][0]}x{bench['size'][1]}, "
-             f"median of {bench['repeat']} renders after a warm-up",
+             f"median of {bench['repeat']} renders (shuffled rounds) after a warm-up",
              f"reference: {ref['covered_pixels']:,} pixels on the object "
              f"({ref['highlight_pixels']:,} in the highlight), {ref['seconds']:.2f} s",
              "first-call overhead (JIT compile or kernel cache load): "

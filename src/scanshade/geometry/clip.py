@@ -3,10 +3,13 @@
 A triangle is cut against six planes of clip space, each written as
 ``dot(plane, (x, y, z, w)) >= 0``: near (z >= -w), far (z <= w) and a guard
 band at |x|, |y| <= G w whose G keeps every window coordinate within
-``GUARD_PX`` pixels of the viewport's center. The near plane is what keeps
-w > 0 for everything that survives, so the divide cannot fail; the guard
-band is what keeps the rasterizer's fixed-point products inside int64
-(see raster/scanline.py). Nothing is clipped against the viewport itself:
+``GUARD_PX`` pixels of the viewport's center. The near and far planes are
+what keep w > 0 for everything that survives (w >= |z|), so the divide
+cannot fail. The one exception, (0, 0, 0, 0), lies on all six planes at
+once and is no point at all (no perspective camera produces it: at w = 0
+its z is 2 f n / (n - f)); like a non-finite vertex it drops its triangle.
+The guard band is what keeps the rasterizer's fixed-point products inside
+int64 (see raster/edges.py). Nothing is clipped against the viewport itself:
 the rasterizer's span clamping does that for free.
 
 Why the cut cannot crack a shared edge: an edge's intersection with a plane
@@ -52,12 +55,14 @@ def _dist(planes, p, pos, i):
 
 @njit(cache=True)
 def _outcodes(planes, pos, v):
-    """Bit p set when vertex v is outside plane p; all bits when not finite."""
+    """Bit p set when vertex v is outside plane p; all bits when not finite, or no point."""
     code = 0
     for p in range(6):
         d = _dist(planes, p, pos, v)
         if not (d >= 0.0):      # NaN counts as outside
             code |= 1 << p
+    if code == 0 and not (pos[v, 3] > 0.0):   # the clip-space origin, on all six planes at once
+        code = (1 << 6) - 1
     return code
 
 
@@ -103,6 +108,12 @@ def _clip_one(planes, pos, attr, tri, src, ppos, pattr, src2, ppos2, pattr2):
         pattr, pattr2 = pattr2, pattr
         if n < 3:
             return 0, src, ppos, pattr
+    for i in range(n):
+        # A cut within rounding of the clip-space origin can leave w <= 0 (or overflow
+        # from coordinates near 1e308): no point to divide by, so no polygon.
+        if not (ppos[i, 3] > 0.0 and np.isfinite(ppos[i, 0]) and np.isfinite(ppos[i, 1])
+                and np.isfinite(ppos[i, 2]) and np.isfinite(ppos[i, 3])):
+            return 0, src, ppos, pattr
     return n, src, ppos, pattr
 
 
@@ -116,10 +127,13 @@ def _classify(planes, pos, tris, t):
         return 1
     if (c0 & c1 & c2) != 0:
         return 0
-    for v in range(3):  # a non-finite vertex poisons the whole triangle
+    for v in range(3):  # a non-finite vertex, or one that is no point, poisons the whole triangle
+        i = tris[t, v]
         for c in range(4):
-            if not np.isfinite(pos[tris[t, v], c]):
+            if not np.isfinite(pos[i, c]):
                 return 0
+        if pos[i, 0] == 0.0 and pos[i, 1] == 0.0 and pos[i, 2] == 0.0 and pos[i, 3] == 0.0:
+            return 0
     return 2
 
 

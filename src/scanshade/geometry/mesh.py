@@ -17,6 +17,8 @@ class Mesh:
     normals:   (V, 3) float64 unit vertex normals, or None (then computed)
     uvs:       (V, 2) float64 texture coordinates, or None
     colors:    (V, 3) float64 vertex colors in 0..1, or None
+    image:     (H, W, 4) float32 RGBA, bottom row first: the texture the
+               file's material names (an OBJ's map_Kd), or None
     """
 
     positions: np.ndarray
@@ -24,6 +26,7 @@ class Mesh:
     normals: np.ndarray | None = None
     uvs: np.ndarray | None = None
     colors: np.ndarray | None = None
+    image: np.ndarray | None = None
 
     @property
     def n_vertices(self) -> int:

@@ -3,8 +3,9 @@
 A scene's ``mesh`` may be a file trimesh reads. What OpenGL would be given
 is what the file holds: its vertex normals only when it really stores them
 (trimesh makes up normals on request, which must not pass for the file's),
-its texture coordinates and its vertex colors. Everything else is computed
-here the way the scene format says: smooth normals that stay faceted
+its texture coordinates, the image its material names (an OBJ's map_Kd)
+and its vertex colors. Everything else is computed here the way the
+scene format says: smooth normals that stay faceted
 across edges sharper than ``crease_angle``, or face normals everywhere for
 ``smooth = false``.
 
@@ -101,6 +102,7 @@ def prepare_mesh(
         normals=sign * normals,
         uvs=None if mesh.uvs is None else mesh.uvs[source],
         colors=None if mesh.colors is None else mesh.colors[source],
+        image=mesh.image,
     )
 
 
@@ -244,13 +246,14 @@ def _crease_kernel(
                 sy += area[other, 1]
                 sz += area[other, 2]
         length = math.sqrt(sx * sx + sy * sy + sz * sz)
-        if length > 0.0:
+        unit_ok = math.isfinite(unit[face, 0]) and math.isfinite(unit[face, 1]) and math.isfinite(unit[face, 2])
+        if length > 0.0 and math.isfinite(length):
             normals[corner, 0] = sx / length
             normals[corner, 1] = sy / length
             normals[corner, 2] = sz / length
-        elif not degenerate[face]:
+        elif not degenerate[face] and unit_ok:
             normals[corner, :] = unit[face, :]
-        else:
+        else:   # no area, or an area too large for float64 (coordinates near 1e200): never NaN
             normals[corner, :] = fallback
 
         output_id[corner] = -1
@@ -355,6 +358,7 @@ def _part_arrays(geometry, transform: np.ndarray) -> dict:
         "normals": normals,
         "uvs": _file_uvs(geometry.visual, n),
         "colors": _file_colors(geometry.visual, n),
+        "image": _file_image(geometry.visual),
     }
 
 
@@ -364,6 +368,24 @@ def _file_uvs(visual, n_vertices: int):
         return None
     uv = np.asarray(uv, dtype=np.float64)
     return uv if uv.shape == (n_vertices, 2) else None
+
+
+def _file_image(visual):
+    """The texture image of a textured part's material (an OBJ's map_Kd), as the samplers read it."""
+    if getattr(visual, "kind", None) != "texture":
+        return None
+    material = getattr(visual, "material", None)
+    image = getattr(material, "image", None) if material is not None else None
+    if image is None:
+        image = getattr(material, "baseColorTexture", None)   # a glTF material
+    if image is None:
+        return None
+    from scanshade.effects.images import image_pixels
+
+    try:
+        return image_pixels(image)
+    except (ValueError, OSError):   # an image the file names but Pillow cannot use: drawn untextured
+        return None
 
 
 def _file_colors(visual, n_vertices: int):
@@ -389,13 +411,14 @@ def _join_parts(parts: list[dict]) -> Mesh:
         normals=every("normals"),
         uvs=every("uvs"),
         colors=every("colors"),
+        image=next((part["image"] for part in parts if part["image"] is not None), None),
     )
 
 
 def _with(mesh: Mesh, **changes) -> Mesh:
     fields = dict(
         positions=mesh.positions, faces=mesh.faces, normals=mesh.normals,
-        uvs=mesh.uvs, colors=mesh.colors,
+        uvs=mesh.uvs, colors=mesh.colors, image=mesh.image,
     )
     fields.update(changes)
     return Mesh(**fields)

@@ -16,7 +16,7 @@ from numba import njit, prange
 
 @njit(cache=True, parallel=True)
 def transform_vertices(positions, normals, modelview, proj, nmat, eye, clip, eye_normals):
-    """eye = MV p, clip = P eye, eye_normals = normalize(N n) (zero stays zero)."""
+    """eye = MV p, clip = P eye, eye_normals = normalize(N n) (zero or non-finite becomes zero)."""
     for v in prange(positions.shape[0]):
         x, y, z = positions[v, 0], positions[v, 1], positions[v, 2]
         for r in range(3):
@@ -28,8 +28,10 @@ def transform_vertices(positions, normals, modelview, proj, nmat, eye, clip, eye
         ey = nmat[1, 0] * nx + nmat[1, 1] * ny + nmat[1, 2] * nz
         ez = nmat[2, 0] * nx + nmat[2, 1] * ny + nmat[2, 2] * nz
         length = math.sqrt(ex * ex + ey * ey + ez * ez)
-        scale = 1.0 / length if length > 0.0 else 0.0
-        eye_normals[v, 0], eye_normals[v, 1], eye_normals[v, 2] = ex * scale, ey * scale, ez * scale
+        if length > 0.0 and math.isfinite(length):
+            eye_normals[v, 0], eye_normals[v, 1], eye_normals[v, 2] = ex / length, ey / length, ez / length
+        else:   # zero, or overflowed: no direction (lit by its ambient only), never NaN
+            eye_normals[v, 0], eye_normals[v, 1], eye_normals[v, 2] = 0.0, 0.0, 0.0
 
 
 @njit(cache=True, parallel=True)
@@ -49,8 +51,10 @@ def face_setup(positions, faces, nmat, clip, sign, clockwise, face_normals, fron
         ny = nmat[1, 0] * cx + nmat[1, 1] * cy + nmat[1, 2] * cz
         nz = nmat[2, 0] * cx + nmat[2, 1] * cy + nmat[2, 2] * cz
         length = math.sqrt(nx * nx + ny * ny + nz * nz)
-        scale = sign / length if length > 0.0 else 0.0
-        face_normals[f, 0], face_normals[f, 1], face_normals[f, 2] = nx * scale, ny * scale, nz * scale
+        if length > 0.0 and math.isfinite(length):
+            face_normals[f, 0], face_normals[f, 1], face_normals[f, 2] = sign * nx / length, sign * ny / length, sign * nz / length
+        else:
+            face_normals[f, 0], face_normals[f, 1], face_normals[f, 2] = 0.0, 0.0, 0.0
         det = (clip[a, 0] * (clip[b, 1] * clip[c, 3] - clip[b, 3] * clip[c, 1])
                - clip[a, 1] * (clip[b, 0] * clip[c, 3] - clip[b, 3] * clip[c, 0])
                + clip[a, 3] * (clip[b, 0] * clip[c, 1] - clip[b, 1] * clip[c, 0]))

@@ -27,14 +27,15 @@ of dcdx stays below 10u r, however long the span. A sliver's huge dcdx
 comes with a proportionally short span, and no large coordinate ever
 multiplies a large gradient. In all, a stepped value errs by less than
 12u (max|c_i| + r), about 1.3e-15 of the values, for spans of 16384 px or
-edges of 16384 rows alike (tests/robust/test_drift.py measures below
-3e-15 of r in float64 buffers). The buffers are float32, whose own
-rounding, 2^-24 of the magnitude, is then the larger term. In perspective
-c/w and 1/w each carry that error and their quotient about
-60u max|c_i| w_max / w_min. Finally every channel, depth and 1/w too, is
-clamped to its range over the three vertices, since a pixel center inside
-the triangle is a convex combination of them: rounding can never
-overshoot, and 1/w stays positive.
+edges of 16384 rows alike. In perspective c/w and 1/w each carry that
+error and their quotient about 60u max|c_i| w_max / w_min. Measured in
+float64 buffers (tests/robust/test_drift.py): below 1.5e-15 of r
+screen-linear, 3e-14 in perspective with w_max / w_min up to 8. The
+buffers are float32, whose own rounding, 2^-24 of the magnitude, is then
+the larger term (below 5e-7 of r measured). Finally every channel, depth
+and 1/w too, is clamped to its range over the three vertices, since a
+pixel center inside the triangle is a convex combination of them:
+rounding can never overshoot, and 1/w stays positive.
 
 Perspective: with `perspective` the attributes are stepped as c/w with 1/w
 beside them and divided per pixel (OpenGL's result); otherwise they are
@@ -130,9 +131,9 @@ def _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, row):
     """The channels at the center of pixel (qx, y): a convex combination of the vertices' values.
 
     Its weights are the center's edge functions over the snapped triangle,
-    exact integers (below 2^59, raster/edges.py) whose sum is det, so the
-    weights are exact up to one rounding each and nothing is carried over
-    from another row or another pixel.
+    exact integers (below 2^59, raster/edges.py) whose sum is det, so each
+    weight is exact up to three roundings and nothing is carried over from
+    another row or another pixel.
     """
     cx = qx * SUBPIXEL + HALF
     cy = y * SUBPIXEL + HALF

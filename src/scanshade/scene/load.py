@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import NotSupportedYet, SceneError
+from ..errors import SceneError
 from .materials import PRESETS
 from .model import Camera, Light, LightModel, Material, MeshSource, Object, Render, Scene
 
@@ -54,9 +54,6 @@ class _Where:
 
     def error(self, message: str) -> SceneError:
         return SceneError(self.file, self.table, self.key, message)
-
-    def not_yet(self, what: str) -> NotSupportedYet:
-        return NotSupportedYet(self.file, self.table, self.key, f"{what} is not supported yet")
 
 
 Check = Callable[[Any, _Where], Any]
@@ -144,26 +141,21 @@ _RGBA = _vector("a color: 3 or 4 numbers >= 0 [r, g, b] or [r, g, b, alpha], alp
                 sizes=(3, 4), ok=lambda v: min(v) >= 0 and (len(v) == 3 or v[3] <= 1))
 
 
-def _diffuse(value, where) -> tuple[float, ...]:
-    rgba = _RGBA(value, where)
-    if len(rgba) == 4 and rgba[3] < 1:
-        raise where.not_yet(f"a diffuse alpha of {rgba[3]:g} (transparency)")
-    return rgba
-
-
-def _false_for_now(value, where) -> bool:
-    """A switch of the contract whose `true` a later release will render."""
-    if _boolean(value, where):
-        raise where.not_yet(f"{where.key} = true")
-    return False
-
-
 def _texture(value, where) -> str:
+    """The image file, absolute; decoded now, so a bad image is reported with the scene."""
     if not isinstance(value, str):
         raise where.error(f"expected an image path (a string), got {_show(value)}")
-    if value:
-        raise where.not_yet(f"texture = {_show(value)}")
-    return value
+    if not value:
+        return value
+    from ..effects.images import read_image
+
+    path = Path(os.path.abspath(where.base_dir / value))
+    try:
+        read_image(path)
+    except (OSError, ValueError) as error:
+        reason = getattr(error, "strerror", None) or str(error)
+        raise where.error(f"cannot read texture {_show(value)} ({path}): {reason}") from None
+    return str(path)
 
 
 # --- materials --------------------------------------------------------------
@@ -173,7 +165,7 @@ _BACK_PRESET = _choice("same", *PRESETS)
 _MATERIAL = {
     "preset": _PRESET,
     "ambient": _COLOR,
-    "diffuse": _diffuse,
+    "diffuse": _RGBA,
     "specular": _COLOR,
     "emission": _COLOR,
     "shininess": _between(0, 128),
@@ -277,7 +269,7 @@ _RENDER = {
     "interpolation": _choice("perspective", "screen"),
     "flat_at": _choice("provoking_vertex", "centroid"),
     "cull": _choice("none", "back", "front"),
-    "shadows": _false_for_now,
+    "shadows": _boolean,
     "line_color": _COLOR,
 }
 
@@ -297,6 +289,7 @@ _LIGHT_MODEL = {
     "ambient": _COLOR,
     "local_viewer": _boolean,
     "two_side": _boolean,
+    "separate_specular": _boolean,
 }
 
 _LIGHT = {
@@ -311,7 +304,10 @@ _LIGHT = {
     "spot_exponent": _between(0, 128),
     "attenuation": _vector("3 numbers >= 0, not all 0 [k_c, k_l, k_q]",
                            ok=lambda v: min(v) >= 0 and any(v)),
-    "cast_shadows": _false_for_now,
+    "cast_shadows": _boolean,
+    "shadow_map_size": _integer(16, 8192),
+    "shadow_softness": _between(0, 8),
+    "shadow_bias": _between(0, 1),
 }
 
 _OBJECT = {
@@ -420,7 +416,7 @@ def scene_from_dict(data: dict, source: str, base_dir: Path) -> Scene:
     """The scene a parsed TOML document describes.
 
     ``source`` names the scene in messages; ``base_dir`` is where relative
-    paths (mesh files) start. ``data`` is not modified.
+    paths (mesh files, textures) start. ``data`` is not modified.
     """
     where = _Where(str(source), Path(base_dir))
     if not isinstance(data, dict):

@@ -46,6 +46,7 @@ class LightModel:
     ambient: Vec3 = (0.2, 0.2, 0.2)
     local_viewer: bool = False
     two_side: bool = False
+    separate_specular: bool = False   # GL_SEPARATE_SPECULAR_COLOR: specular added after the texture
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,9 @@ class Light:
     spot_exponent: float = 0.0
     attenuation: Vec3 = (1.0, 0.0, 0.0)
     cast_shadows: bool = False
+    shadow_map_size: int = 1024       # texels per side of the map (of each cube face)
+    shadow_softness: float = 1.0      # PCF radius in map texels; 0 = hard
+    shadow_bias: float = 0.002        # in the map's depth range (0..1); slope-scaled bias comes on top
 
 
 @dataclass(frozen=True)
@@ -97,7 +101,7 @@ class Object:
     crease_angle: float = 60.0
     front_face: str = "ccw"           # ccw | cw
     vertex_colors: bool = False
-    texture: str = ""
+    texture: str = ""                 # the image file, absolute, or "" for none
     texture_filter: str = "trilinear"
 
 

@@ -11,6 +11,10 @@ Guards, each decided without fastmath so NaN and inf keep their meaning:
 - D = 0 (the point at a local light): s is taken as 0, so n.s = 0 and only
   the ambient part remains; with k_c = 0 the attenuation is +inf, a product
   with 0 is 0 (never inf * 0 = NaN), and the final clamp makes inf 1.
+  A D so small that its square underflows (below 1e-154) is measured in
+  units of its largest component, so s stays a unit vector as D -> 0.
+- spot_cutoff = 90 compares with cos = 0 exactly, not cos(pi/2) = 6e-17:
+  a point on the cone's edge is inside, as -s.d >= cos(cutoff) says.
 - s + v = 0 (the light exactly behind the viewer's direction) gives h = 0.
 - x^0 = 1 for every x >= 0, 0^0 included (C's pow does exactly that).
 """
@@ -60,8 +64,11 @@ def pack_lights(lights, view: np.ndarray) -> np.ndarray:
         rows[i, L_AMB:L_AMB + 3] = light.ambient
         rows[i, L_DIF:L_DIF + 3] = light.diffuse
         rows[i, L_SPE:L_SPE + 3] = light.specular
-        rows[i, L_DIR:L_DIR + 3] = direction / np.linalg.norm(direction)
-        rows[i, L_COS_CUTOFF] = math.cos(math.radians(light.spot_cutoff))
+        length = np.linalg.norm(direction)   # 0 only where no spot uses it (the loader's rule)
+        rows[i, L_DIR:L_DIR + 3] = direction / length if length > 0.0 else direction
+        # cos(pi / 2) rounds to 6e-17 > 0, which would put the 90 degree cone's own edge
+        # (-s.d = 0) outside it; the contract's -s.d >= cos(cutoff) keeps it in.
+        rows[i, L_COS_CUTOFF] = 0.0 if light.spot_cutoff == 90.0 else math.cos(math.radians(light.spot_cutoff))
         rows[i, L_SPOT_EXP] = light.spot_exponent
         rows[i, L_ATT:L_ATT + 3] = light.attenuation
         rows[i, L_IS_SPOT] = 0.0 if light.spot_cutoff == 180.0 else 1.0
@@ -82,10 +89,20 @@ def _to_light(light, px, py, pz, features):
     if (features & LOCAL_LIGHTS) != 0 and light[L_POS + 3] != 0.0:
         dx, dy, dz = light[L_POS] - px, light[L_POS + 1] - py, light[L_POS + 2] - pz
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if dist > 0.0:
+        if dist > 1e-150 and dist < 1e150:
             sx, sy, sz = dx / dist, dy / dist, dz / dist
         else:
-            sx, sy, sz = 0.0, 0.0, 0.0
+            # The squares underflow below 1e-154 (overflow above 1e154): measured in units
+            # of the largest component instead, a point 1e-200 from the light keeps its unit s.
+            big = max(abs(dx), abs(dy), abs(dz))
+            if big > 0.0 and big < np.inf:
+                ux, uy, uz = dx / big, dy / big, dz / big
+                length = math.sqrt(ux * ux + uy * uy + uz * uz)
+                sx, sy, sz = ux / length, uy / length, uz / length
+                dist = big * length
+            else:   # D = 0: the point at the light
+                sx, sy, sz = 0.0, 0.0, 0.0
+                dist = big
         if (features & ATTENUATION) != 0 and light[L_IS_ATTEN] != 0.0:
             denom = light[L_ATT] + light[L_ATT + 1] * dist + light[L_ATT + 2] * dist * dist
             atten = 1.0 / denom if denom > 0.0 else np.inf

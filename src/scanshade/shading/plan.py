@@ -9,6 +9,12 @@ practice, cached on disk like every kernel, never one per light setup.
 Within a variant, per-light facts (this light is a spot, this one is not)
 are run-time flags in the packed light row, tested once per light and
 point, outside the arithmetic they guard.
+
+The effects (shadows, textures, transparency, the separate specular color)
+have bits of their own. They are not terms to skip but passes to run, so
+like the scene's options they follow the scene even on the general path;
+with none of them set a frame takes the pipeline's plain path, the same
+kernels and the same pictures as a release without effects.
 """
 
 from __future__ import annotations
@@ -25,14 +31,25 @@ REFLECTION = 32         # specular = "phong": the reflection vector instead of t
 EMISSION = 64           # some material emits
 GLOBAL_AMBIENT = 128    # the light model's ambient is non-zero
 LIGHT_AMBIENT = 256     # some light has a non-zero ambient
+# Effects: each a pass of its own (src/scanshade/effects/).
+SHADOWS = 512           # [render] shadows and a light with cast_shadows that has diffuse or specular
+TEXTURE = 1024          # some object has a texture (its `texture` key or its OBJ's map_Kd)
+TRANSPARENCY = 2048     # some object is not opaque: diffuse alpha < 1, or texels with alpha < 1
+SEPARATE_SPECULAR = 4096  # light_model.separate_specular, with specular on
 
 ALL_FEATURES = 511      # the general path: every term computed
-CHOICES = LOCAL_VIEWER | REFLECTION   # not effects but options: even the general path follows the scene
+EFFECTS = SHADOWS | TEXTURE | TRANSPARENCY | SEPARATE_SPECULAR
+CHOICES = LOCAL_VIEWER | REFLECTION | EFFECTS   # not terms but what the scene chose: even the general
+                                                # path follows the scene
 FEATURE_NAMES = {
     LOCAL_LIGHTS: "local lights", ATTENUATION: "attenuation", SPOT: "spotlights", SPECULAR: "specular",
     LOCAL_VIEWER: "local viewer", REFLECTION: "reflection-vector specular", EMISSION: "emission",
     GLOBAL_AMBIENT: "global ambient", LIGHT_AMBIENT: "light ambient",
+    SHADOWS: "shadows", TEXTURE: "textures", TRANSPARENCY: "transparency",
+    SEPARATE_SPECULAR: "separate specular",
 }
+# A spotlight this wide or wider gets a cube map: one perspective map cannot cover its cone well.
+WIDEST_SPOT_MAP = 60.0
 
 
 def _nonzero(color) -> bool:
@@ -51,6 +68,53 @@ def light_facts(light) -> dict[str, bool]:
     }
 
 
+def shadow_map_kind(light) -> str:
+    """The map a shadow-casting light gets: fit to its cone, to the scene, or all around it."""
+    if light.position[3] == 0.0:
+        return "orthographic"
+    if light.spot_cutoff <= WIDEST_SPOT_MAP:
+        return "perspective"
+    return "cube"
+
+
+def shadow_lights(scene) -> tuple[int, ...]:
+    """The lights whose shadows are drawn: asked for, and with something a shadow can take away."""
+    if not scene.render.shadows:
+        return ()
+    return tuple(i for i, light in enumerate(scene.lights)
+                 if light.cast_shadows and (_nonzero(light.diffuse) or _nonzero(light.specular)))
+
+
+def object_facts(obj, index, scene) -> dict:
+    """What the effects need to know of one object: its texture and whether it is blended."""
+    texture = None
+    if obj.texture or obj.mesh.path is not None:   # a primitive has no image of its own
+        from scanshade.effects.textures import object_texture
+
+        texture = object_texture(obj, index, scene)
+    alphas = [obj.material.alpha]
+    if scene.light_model.two_side and obj.back_material is not None:
+        alphas.append(obj.back_material.alpha)
+    texel_alpha = texture.min_alpha if texture is not None else 1.0
+    return {
+        "texture": texture,
+        "alpha": min(alphas),
+        "transparent": min(alphas) < 1.0 or texel_alpha < 1.0,
+    }
+
+
+def scene_effects(scene, objects=None) -> int:
+    """The effect bits the scene asks for (see the effects' bits above); objects: its object_facts."""
+    facts = objects if objects is not None else [object_facts(obj, i, scene) for i, obj in enumerate(scene.objects)]
+    bits = SHADOWS if shadow_lights(scene) else 0
+    bits |= TEXTURE if any(f["texture"] is not None for f in facts) else 0
+    bits |= TRANSPARENCY if any(f["transparent"] for f in facts) else 0
+    specular = (any(_nonzero(m.specular) for m in _materials(scene))
+                and any(_nonzero(light.specular) for light in scene.lights))
+    bits |= SEPARATE_SPECULAR if scene.light_model.separate_specular and specular else 0
+    return bits
+
+
 def _materials(scene):
     for obj in scene.objects:
         yield obj.material
@@ -66,6 +130,8 @@ class EffectPlan:
     lights: tuple[dict, ...]
     two_sided: bool
     mode: str
+    shadow_lights: tuple[int, ...] = ()
+    objects: tuple[dict, ...] = ()
 
     def has(self, bit: int) -> bool:
         return bool(self.features & bit)
@@ -77,9 +143,10 @@ class EffectPlan:
 
 
 def scene_choices(scene) -> int:
-    """The option bits the scene chose, whatever else is on."""
+    """The option and effect bits the scene chose, whatever else is on."""
     return ((LOCAL_VIEWER if scene.light_model.local_viewer else 0)
-            | (REFLECTION if scene.render.specular == "phong" else 0))
+            | (REFLECTION if scene.render.specular == "phong" else 0)
+            | scene_effects(scene))
 
 
 def general_features(scene) -> int:
@@ -103,7 +170,55 @@ def make_plan(scene) -> EffectPlan:
     ambient_material = any(_nonzero(m.ambient) for m in materials) or any(o.vertex_colors for o in scene.objects)
     bits |= GLOBAL_AMBIENT if ambient_material and _nonzero(scene.light_model.ambient) else 0
     bits |= LIGHT_AMBIENT if ambient_material and any(f["ambient"] for f in facts) else 0
-    return EffectPlan(features=bits, lights=facts, two_sided=scene.light_model.two_side, mode=scene.render.shading)
+    objects = tuple(object_facts(obj, i, scene) for i, obj in enumerate(scene.objects))
+    bits |= scene_effects(scene, objects)
+    return EffectPlan(features=bits, lights=facts, two_sided=scene.light_model.two_side, mode=scene.render.shading,
+                      shadow_lights=shadow_lights(scene), objects=objects)
+
+
+_MAP_FIT = {"perspective": "a perspective map fit to the cone", "orthographic": "an orthographic map fit to the scene",
+            "cube": "a cube map (six faces)"}
+
+
+def _effects_line(plan, lit: bool) -> str:
+    on = []
+    if plan.has(SHADOWS):
+        lights = ", ".join(str(i) for i in plan.shadow_lights)
+        on.append(f"shadows of light {lights}" + ("" if lit else " (not in this mode: nothing is lit)"))
+    textured = [str(i) for i, f in enumerate(plan.objects) if f["texture"] is not None]
+    if textured:
+        on.append(f"textures on object {', '.join(textured)} (GL_MODULATE"
+                  + (", specular added after the texture)" if plan.has(SEPARATE_SPECULAR) else ")"))
+    blended = [str(i) for i, f in enumerate(plan.objects) if f["transparent"]]
+    if blended:
+        on.append(f"transparency of object {', '.join(blended)} (fragments in front of the opaque depth "
+                  "sorted per pixel, composited back to front)")
+    if plan.has(SEPARATE_SPECULAR) and not textured:
+        on.append("separate specular color")
+    return "effects: " + ("; ".join(on) if on else "none")
+
+
+def _light_shadow(light, index, plan, scene) -> str:
+    if index in plan.shadow_lights:
+        softness = (f"PCF radius {light.shadow_softness:g} texel" if light.shadow_softness > 0 else "hard (no PCF)")
+        return (f"; casts shadows: {_MAP_FIT[shadow_map_kind(light)]}, {light.shadow_map_size}^2 texels, "
+                f"{softness}, bias {light.shadow_bias:g} + slope-scaled")
+    if light.cast_shadows and not scene.render.shadows:
+        return "; cast_shadows ignored ([render] shadows = false)"
+    if light.cast_shadows:
+        return "; cast_shadows: nothing to shadow (no diffuse, no specular)"
+    return ""
+
+
+def _object_effects(facts, obj) -> str:
+    parts = []
+    texture = facts["texture"]
+    if texture is not None:
+        parts.append(f"texture {texture.label} {texture.width}x{texture.height} ({obj.texture_filter})")
+    if facts["transparent"]:
+        parts.append(f"blended (opacity {facts['alpha']:g}" + (", texel alpha" if texture is not None
+                                                               and texture.min_alpha < 1.0 else "") + ")")
+    return "".join(f", {p}" for p in parts)
 
 
 def explain(scene) -> str:
@@ -119,14 +234,15 @@ def explain(scene) -> str:
     else:
         lines.append("lighting: none (this mode draws no lit color)")
     for bit, name in FEATURE_NAMES.items():
-        if lit and not plan.has(bit):
+        if lit and not plan.has(bit) and not bit & EFFECTS:
             lines.append(f"  skipped: {name}")
+    lines.append(_effects_line(plan, lit))
     for i, (light, facts) in enumerate(zip(scene.lights, plan.lights)):
         kind = "local" if facts["local"] else "directional"
         terms = [t for t in ("ambient", "diffuse", "specular") if facts[t]]
         extra = [t for t in ("attenuated", "spot") if facts[t]]
         lines.append(f"light {i}: {kind} ({light.space} space), terms: {', '.join(terms) or 'none'}"
-                     + (f"; {', '.join(extra)}" if extra else ""))
+                     + (f"; {', '.join(extra)}" if extra else "") + _light_shadow(light, i, plan, scene))
     if not scene.lights:
         lines.append("lights: none (color = emission + global ambient)")
     for i, obj in enumerate(scene.objects):
@@ -134,6 +250,5 @@ def explain(scene) -> str:
         sides = "two-sided" if plan.two_sided else "one-sided"
         lines.append(f"object {i}: {mesh}, material {obj.material.name}, {sides}, "
                      f"{'smooth' if obj.smooth else 'faceted'} normals"
-                     + (", vertex colors" if obj.vertex_colors else ""))
-    lines.append("effects not in this release: shadows, textures, transparency")
+                     + (", vertex colors" if obj.vertex_colors else "") + _object_effects(plan.objects[i], obj))
     return "\n".join(lines)

@@ -1,0 +1,376 @@
+"""A frame with effects: shadow maps, the opaque pass, the transparent pass.
+
+pipeline.py hands a frame over to render_effects when its plan has an
+effect bit that the mode uses; a frame without one never comes here.
+
+1. Shadow maps (lit modes, SHADOWS): each shadow-casting light's depth,
+   from every opaque object (effects/shadows.py).
+2. The opaque pass: the opaque objects through the scanline rasterizer
+   with depth writes, as in a plain frame, but the attribute buffer holds
+   what the pixels still need (terms or normals, eye-space position for
+   the shadow test, u and v), and each covered pixel is then shaded as a
+   fragment: visibility per shadow-casting light, the texel, the color.
+3. The transparent pass (TRANSPARENCY): the transparent objects'
+   fragments in front of the opaque depth, listed per pixel
+   (effects/blend.py), shaded the same way, and composited back to front.
+
+Per mode, the attributes are:
+- phong: (n, p[, vertex color][, u, v]), lit per fragment
+  (shading/terms.shade_fragments);
+- gouraud: the per-vertex terms of shading/terms.term_layout
+  (the shadow-casting lights' diffuse + specular apart from the rest,
+  the secondary color apart with separate_specular), [p,] [u, v], summed
+  and clamped per fragment (combine_terms), so the shadow test and the
+  texture are per pixel;
+- flat: the same terms, computed once per face (before clipping, as the
+  plain flat mode) and given to each of the face's three corners;
+- unlit: [u, v]; the material's diffuse (or the provoking vertex color)
+  times the texel.
+An object's opacity is its material's diffuse alpha (the back material's
+on back faces lit as such) times the texel's alpha.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from scanshade.effects import blend, shadows, textures
+from scanshade.errors import SceneError
+from scanshade.geometry.clip import clip_triangles
+from scanshade.raster.scanline import rasterize
+from scanshade.shading import plan as effect_plan
+from scanshade.shading.lighting import M_ALPHA
+from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY
+from scanshade.shading.terms import combine_terms, light_vertex_terms, no_visibility, shade_fragments, term_layout
+from scanshade.shading.variants import call_variant
+
+LIT = ("flat", "gouraud", "phong")
+
+
+def wants_effects(mode: str, features: int) -> bool:
+    """Whether a frame in this mode needs the effect passes.
+
+    Shadows and the separate specular color change only lit pictures; the
+    separate specular color alone changes only Gouraud's (in flat and
+    Phong, clamp(clamp(p) + clamp(s)) = clamp(p + s) for p, s >= 0).
+    """
+    if mode not in LIT:
+        return mode == "unlit" and bool(features & (TEXTURE | TRANSPARENCY))
+    if features & (SHADOWS | TEXTURE | TRANSPARENCY):
+        return True
+    return bool(features & SEPARATE_SPECULAR) and mode == "gouraud"
+
+
+@dataclass
+class _Item:
+    """One object's share of a pass: vertices, attributes, faces, and per-face facts."""
+
+    clip: np.ndarray     # (V, 4)
+    attrs: np.ndarray    # (V, K)
+    uvs: np.ndarray      # (V, 2), for the texture's level of detail
+    faces: np.ndarray    # (F, 3)
+    face: dict           # name -> (F, ...) array
+
+
+@dataclass
+class _Layout:
+    """Which attribute columns hold what (-1: absent)."""
+
+    width: int
+    pos_col: int = -1
+    uv_col: int = -1
+    color_col: int = -1
+
+
+class _Context:
+    """What shading a fragment needs, for every pass of the frame."""
+
+    def __init__(self, mode, scene, parts, frame, plan):
+        self.mode = mode
+        self.scene = scene
+        self.frame = frame
+        # TRANSPARENCY decides passes, not arithmetic: kept out of the kernels' variants.
+        self.features = frame.features & ~TRANSPARENCY
+        if mode not in LIT:
+            self.features &= ~(SHADOWS | SEPARATE_SPECULAR)
+        self.plan = plan
+        self.materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
+        self.no_slots = np.full(len(scene.lights), -1, np.int64)
+        self.maps = None
+        textured = [f["texture"] for f in plan.objects if f["texture"] is not None]
+        unique = list({id(t): t for t in textured}.values())
+        self.texture_index = {id(t): i for i, t in enumerate(unique)}
+        self.textures = textures.TextureSet.pack(unique) if unique else None
+        self.any_colors = any(len(p.colors) for p in parts)
+        self.layout = self._layout()
+
+    @property
+    def n_slots(self) -> int:
+        return self.maps.n_slots if self.maps is not None else 0
+
+    @property
+    def shadow_slot(self) -> np.ndarray:
+        return self.maps.light_slot if self.maps is not None else self.no_slots
+
+    def _layout(self) -> _Layout:
+        k = 0
+        layout = _Layout(0)
+        if self.mode == "phong":
+            layout.pos_col, k = 3, 6
+            if self.any_colors:
+                layout.color_col, k = k, k + 3
+        elif self.mode in LIT:
+            k = term_layout(self.features, len(self.plan.shadow_lights))[2]
+            if self.features & SHADOWS:
+                layout.pos_col, k = k, k + 3
+        if self.features & TEXTURE:
+            layout.uv_col, k = k, k + 2
+        layout.width = k
+        return layout
+
+
+# --- items ---------------------------------------------------------------------------------
+
+def _object_uvs(obj, index, scene, mesh, texture):
+    if texture is None:
+        return np.zeros((mesh.n_vertices, 2))
+    if mesh.uvs is None:
+        raise SceneError(scene.source, f"object.{index}", "texture",
+                         "the mesh has no texture coordinates, which a texture needs")
+    return np.asarray(mesh.uvs, dtype=np.float64)
+
+
+def _face_arrays(part, index, ctx, texture, obj) -> dict:
+    n = len(part.faces)
+    return {
+        "material": np.where(part.back, 2 * index + 1, 2 * index).astype(np.int64),
+        "back": np.asarray(part.back, np.bool_),
+        "normal": np.ascontiguousarray(part.face_normals, dtype=np.float64),
+        "colored": np.full(n, len(part.colors) > 0),
+        "texture": np.full(n, ctx.texture_index[id(texture)] if texture is not None else textures.NO_TEXTURE,
+                           np.int64),
+        "filter": np.full(n, textures.FILTERS[obj.texture_filter], np.int64),
+        "alpha": np.where(part.back, part.back_material[M_ALPHA], part.material[M_ALPHA]),
+    }
+
+
+def _terms(ctx, normals, points, material, colors):
+    out = np.empty((len(normals), term_layout(ctx.features, ctx.n_slots)[2]))
+    if len(normals):
+        call_variant(light_vertex_terms, 8, np.ascontiguousarray(normals, dtype=np.float64),
+                     np.ascontiguousarray(points, dtype=np.float64), material,
+                     np.ascontiguousarray(colors, dtype=np.float64), ctx.frame.lights, ctx.frame.ambient,
+                     ctx.shadow_slot, ctx.n_slots, ctx.features, out)
+    return out
+
+
+def _columns(ctx, first, eye, uvs):
+    """The attribute rows: the mode's own columns, then p (shadows) and u, v (texture) where the layout has them."""
+    columns = [first]
+    if ctx.mode != "phong" and ctx.layout.pos_col >= 0:
+        columns.append(eye)
+    if ctx.layout.uv_col >= 0:
+        columns.append(uvs)
+    return np.hstack(columns)
+
+
+def _phong_item(ctx, part, uvs, face):
+    colors = part.colors if len(part.colors) else np.zeros((len(part.clip), 3))
+    first = np.hstack([part.normals, part.eye] + ([colors] if ctx.any_colors else []))
+    return _Item(part.clip, _columns(ctx, first, part.eye, uvs), uvs, part.faces, face)
+
+
+def _gouraud_item(ctx, part, uvs, face):
+    terms = _terms(ctx, part.normals, part.eye, part.material, part.colors)
+    if not part.back.any():
+        return _Item(part.clip, _columns(ctx, terms, part.eye, uvs), uvs, part.faces, face)
+    back = _terms(ctx, -part.normals, part.eye, part.back_material, part.colors)
+    faces = np.where(part.back[:, None], part.faces + len(part.clip), part.faces)
+    twice = lambda a: np.vstack((a, a))   # noqa: E731  (the back-lit copy of the vertices)
+    attrs = _columns(ctx, np.vstack((terms, back)), twice(part.eye), twice(uvs))
+    return _Item(twice(part.clip), attrs, twice(uvs), faces, face)
+
+
+def _flat_item(ctx, part, uvs, face):
+    """Terms once per face (pipeline._flat_colors' points and normals), on three corners of their own."""
+    sign = np.where(part.back, -1.0, 1.0)[:, None]
+    if ctx.scene.render.flat_at == "centroid":
+        points, normals = part.eye[part.faces].mean(axis=1), part.face_normals * sign
+        colors = part.colors[part.faces].mean(axis=1) if len(part.colors) else part.colors
+    else:
+        last = part.faces[:, 2]
+        points, normals = part.eye[last], part.normals[last] * sign
+        colors = part.colors[last] if len(part.colors) else part.colors
+    terms = _terms(ctx, normals, points, part.material, colors)
+    if part.back.any():
+        terms = np.where(part.back[:, None], _terms(ctx, normals, points, part.back_material, colors), terms)
+    corners = part.faces.reshape(-1)
+    faces = np.arange(len(corners), dtype=np.int64).reshape(-1, 3)
+    attrs = _columns(ctx, np.repeat(terms, 3, axis=0), part.eye[corners], uvs[corners])
+    return _Item(part.clip[corners], attrs, uvs[corners], faces, face)
+
+
+def _unlit_item(ctx, part, uvs, face):
+    from scanshade.pipeline import _unlit_colors
+
+    face["color"] = np.ascontiguousarray(_unlit_colors(part), dtype=np.float64)
+    attrs = uvs if ctx.layout.uv_col >= 0 else np.zeros((len(part.clip), 0))
+    return _Item(part.clip, attrs, uvs, part.faces, face)
+
+
+_ITEMS = {"phong": _phong_item, "gouraud": _gouraud_item, "flat": _flat_item, "unlit": _unlit_item}
+
+
+def _items(ctx, parts):
+    """(opaque items, transparent items), each in the scene's order."""
+    from scanshade.pipeline import object_mesh
+
+    opaque, transparent = [], []
+    for index, (obj, part) in enumerate(zip(ctx.scene.objects, parts)):
+        facts = ctx.plan.objects[index]
+        texture = facts["texture"]
+        uvs = _object_uvs(obj, index, ctx.scene, object_mesh(obj, index, ctx.scene), texture)
+        item = _ITEMS[ctx.mode](ctx, part, uvs, _face_arrays(part, index, ctx, texture, obj))
+        (transparent if facts["transparent"] else opaque).append(item)
+    return opaque, transparent
+
+
+@dataclass
+class _Batch:
+    """The items of one pass, concatenated: what the rasterizer and the shading kernels take."""
+
+    clip: np.ndarray
+    attrs: np.ndarray
+    faces: np.ndarray
+    face: dict
+    planes: np.ndarray | None
+
+
+def _batch(ctx, items) -> _Batch:
+    offsets = np.cumsum([0] + [len(i.clip) for i in items[:-1]])
+    clip = np.vstack([i.clip for i in items])
+    uvs = np.vstack([i.uvs for i in items])
+    faces = np.vstack([i.faces + o for i, o in zip(items, offsets)]).astype(np.int64)
+    attrs = np.vstack([i.attrs.reshape(len(i.clip), ctx.layout.width) for i in items])
+    face = {key: np.concatenate([i.face[key] for i in items]) for key in items[0].face}
+    planes = textures.face_uv_planes(clip, uvs, faces) if ctx.features & TEXTURE else None
+    return _Batch(clip, attrs, faces, face, planes)
+
+
+# --- shading fragments -----------------------------------------------------------------------
+
+def _shade(ctx, batch: _Batch, attrs, faces, pixels):
+    """(colors (N, 3) float32, alpha (N,)) of N fragments of a batch."""
+    n = len(attrs)
+    r = ctx.scene.render
+    vis = no_visibility(n)
+    if ctx.features & SHADOWS and n:
+        vis = shadows.visibility(attrs, ctx.layout.pos_col, faces, batch.face["normal"], ctx.maps)
+    texel = np.ones((1, 4), np.float32)
+    if ctx.features & TEXTURE:
+        texel = textures.sample(attrs, ctx.layout.uv_col, faces, pixels, r.width, r.height,
+                                batch.face["texture"], batch.face["filter"], batch.planes, ctx.textures)
+    color = np.empty((n, 3), np.float32)
+    if n == 0:
+        return color, np.zeros(0)
+    if ctx.mode == "phong":
+        call_variant(shade_fragments, 13, attrs, faces, batch.face["material"], batch.face["back"],
+                     batch.face["normal"], batch.face["colored"], ctx.materials, max(ctx.layout.color_col, 0),
+                     ctx.frame.lights, ctx.frame.ambient, ctx.shadow_slot, vis, texel, ctx.features, color)
+    elif ctx.mode in LIT:
+        call_variant(combine_terms, 4, attrs, ctx.n_slots, vis, texel, ctx.features, color)
+    else:
+        lit = batch.face["color"][faces]
+        if ctx.features & TEXTURE:
+            lit = lit * texel[:, :3]
+        color[:] = np.clip(lit, 0.0, 1.0)
+    alpha = batch.face["alpha"][faces]
+    if ctx.features & TEXTURE:
+        alpha = alpha * texel[:, 3]
+    return color, alpha
+
+
+# --- the passes --------------------------------------------------------------------------------
+
+def _to_window(batch, scene, stats):
+    from scanshade.pipeline import _window
+
+    r = scene.render
+    stats.triangles += len(batch.faces)
+    pos, attrs, tris, src = clip_triangles(batch.clip, batch.attrs, batch.faces, r.width, r.height)
+    stats.clipped_triangles += len(tris)
+    xs, ys, zs, iws = _window(pos, tris, r.width, r.height)
+    return xs, ys, zs, iws, attrs, tris, src.astype(np.int32)
+
+
+def _opaque_pass(ctx, items, color, stats):
+    """Draws the opaque items into color (window rows); returns the depth buffer."""
+    r = ctx.scene.render
+    if not items:
+        return np.ones((r.height, r.width), np.float32)
+    t = time.perf_counter()
+    batch = _batch(ctx, items)
+    xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
+    t = stats.add("geometry", t)
+    depth, attr_buf, id_buf, fragments = rasterize(xs, ys, zs, iws, attrs, tris, src, width=r.width,
+                                                   height=r.height, perspective=r.interpolation == "perspective")
+    stats.fragments += fragments
+    t = stats.add("raster", t)
+    ids = id_buf.reshape(-1)
+    pixels = np.flatnonzero(ids >= 0)
+    faces = np.ascontiguousarray(ids[pixels])
+    frag_attrs = np.ascontiguousarray(attr_buf.reshape(len(ids), ctx.layout.width)[pixels])
+    shaded, _ = _shade(ctx, batch, frag_attrs, faces, pixels)
+    color.reshape(-1, 3)[pixels] = shaded
+    stats.add("shade", t)
+    return depth
+
+
+def _transparent_pass(ctx, items, depth, color, stats):
+    """Composites the transparent items' fragments in front of depth over color (window rows)."""
+    if not items:
+        return
+    r = ctx.scene.render
+    t = time.perf_counter()
+    batch = _batch(ctx, items)
+    xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
+    t = stats.add("geometry", t)
+    offsets, frag_depth, faces, frag_attrs, pixels = blend.collect_fragments(
+        xs, ys, zs, iws, attrs, tris, src, depth, perspective=r.interpolation == "perspective")
+    stats.fragments += len(frag_depth)
+    t = stats.add("raster", t)
+    shaded, alpha = _shade(ctx, batch, frag_attrs, faces, pixels)
+    blend.composite(offsets, frag_depth, shaded, alpha, color)
+    stats.add("shade", t)
+
+
+def _shadow_maps(ctx, parts, stats):
+    from scanshade.pipeline import object_mesh
+
+    t = time.perf_counter()
+    casters = [(part.eye, object_mesh(obj, i, ctx.scene).faces)
+               for i, (obj, part) in enumerate(zip(ctx.scene.objects, parts))
+               if not ctx.plan.objects[i]["transparent"]]
+    receivers = np.vstack([part.eye for part in parts])
+    ctx.maps = shadows.build_maps(ctx.scene, ctx.frame.lights, ctx.plan.shadow_lights, casters, receivers)
+    stats.add("raster", t)
+
+
+def render_effects(mode, parts, scene, frame, stats):
+    """The filled modes with effects: the frame in window order (row 0 at the bottom)."""
+    from scanshade.pipeline import _background
+
+    plan = effect_plan.make_plan(scene)
+    ctx = _Context(mode, scene, parts, frame, plan)
+    if ctx.features & SHADOWS:
+        _shadow_maps(ctx, parts, stats)
+    t = time.perf_counter()
+    opaque, transparent = _items(ctx, parts)
+    stats.add("shade", t)
+    color = _background(scene)
+    depth = _opaque_pass(ctx, opaque, color, stats)
+    _transparent_pass(ctx, transparent, depth, color, stats)
+    return color

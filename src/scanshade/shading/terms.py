@@ -1,0 +1,281 @@
+"""The lighting equation taken apart, for the effects that need its parts.
+
+lighting.light_point sums every light into one clamped color, which is
+all a plain frame needs. The effects need more:
+
+- shadows: a shadowed point keeps light i's ambient term and loses its
+  diffuse and specular terms, so light i's diffuse + specular is scaled
+  by its visibility (0 in shadow, 1 lit, between under PCF) before it is
+  added;
+- the separate specular color (GL_SEPARATE_SPECULAR_COLOR): the specular
+  terms form a secondary color, added after the texture has modulated the
+  primary one; each color is clamped to 0..1 on its own, as in OpenGL;
+- Gouraud with shadows: the shadow test is per pixel, so each
+  shadow-casting light's diffuse and specular are interpolated on their
+  own, multiplied per pixel by that light's visibility, and only then
+  added to the rest and clamped. The vertices then hand over unclamped
+  terms (light_vertex_terms), and combine_terms sums and clamps them per
+  pixel. Without a shadow-casting light the vertex colors are clamped at
+  the vertices, as OpenGL's Gouraud does.
+
+The arithmetic per light is light_point's own (_to_light, _specular_factor
+and the same guards: a product with 0 stays 0 under infinite
+attenuation), specialized by the same compile-time feature bits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import literally, njit, prange
+
+from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_AMB, M_DIF, M_EMI, M_SHINE, M_SPE,
+                                        _specular_factor, _to_light)
+from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT_AMBIENT, LOCAL_VIEWER,
+                                    SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, TEXTURE)
+
+# Unclamped per-vertex terms are capped here, so that an infinite attenuation (a
+# vertex at a light with k_c = 0) interpolates as a large number, never as inf - inf.
+TERM_CAP = 1e30
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _clamp01(x):
+    return min(max(x, 0.0), 1.0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _view_vector(px, py, pz, features):
+    if (features & LOCAL_VIEWER) != 0:
+        length = math.sqrt(px * px + py * py + pz * pz)
+        if length > 0.0:
+            return -px / length, -py / length, -pz / length
+    return 0.0, 0.0, 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _scaled(factor, t):
+    """factor * t, where a term of 0 stays 0 even under an infinite factor."""
+    return factor * t if t != 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _light_parts(light, nx, ny, nz, px, py, pz, vx, vy, vz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
+                 features):
+    """Light i at a point: its ambient, diffuse and specular terms, times atten_i * spot_i.
+
+    Nine values, (a, d, s) per channel; all 0 outside a spot's cone.
+    """
+    sx, sy, sz, atten, spot = _to_light(light, px, py, pz, features)
+    n_dot_s = nx * sx + ny * sy + nz * sz
+    lambert = max(n_dot_s, 0.0)
+    dr, dg, db = light[L_DIF] * dif_r * lambert, light[L_DIF + 1] * dif_g * lambert, light[L_DIF + 2] * dif_b * lambert
+    ar, ag, ab = 0.0, 0.0, 0.0
+    if (features & LIGHT_AMBIENT) != 0:
+        ar, ag, ab = light[L_AMB] * amb_r, light[L_AMB + 1] * amb_g, light[L_AMB + 2] * amb_b
+    sr, sg, sb = 0.0, 0.0, 0.0
+    if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
+        spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE], features)
+        sr, sg, sb = light[L_SPE] * mat[M_SPE] * spec, light[L_SPE + 1] * mat[M_SPE + 1] * spec, \
+            light[L_SPE + 2] * mat[M_SPE + 2] * spec
+    if (features & (SPOT | ATTENUATION)) != 0:
+        if spot == 0.0:
+            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        f = atten * spot
+        ar, ag, ab = _scaled(f, ar), _scaled(f, ag), _scaled(f, ab)
+        dr, dg, db = _scaled(f, dr), _scaled(f, dg), _scaled(f, db)
+        sr, sg, sb = _scaled(f, sr), _scaled(f, sg), _scaled(f, sb)
+    return ar, ag, ab, dr, dg, db, sr, sg, sb
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features):
+    """e + a_global * rho_a."""
+    r, g, b = 0.0, 0.0, 0.0
+    if (features & EMISSION) != 0:
+        r, g, b = mat[M_EMI], mat[M_EMI + 1], mat[M_EMI + 2]
+    if (features & GLOBAL_AMBIENT) != 0:
+        r += global_ambient[0] * amb_r
+        g += global_ambient[1] * amb_g
+        b += global_ambient[2] * amb_b
+    return r, g, b
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def light_point_split(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
+                      lights, global_ambient, shadow_slot, visibility, features):
+    """(primary, secondary) at one point, each clamped: six values.
+
+    visibility[shadow_slot[i]] scales light i's diffuse and specular when
+    the SHADOWS bit is on (a slot of -1: the light casts none). The
+    secondary color holds the specular terms with SEPARATE_SPECULAR, else
+    it is 0 and they are in the primary color.
+    """
+    r, g, b = _unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
+    sr, sg, sb = 0.0, 0.0, 0.0
+    vx, vy, vz = _view_vector(px, py, pz, features)
+    for i in range(lights.shape[0]):
+        ar, ag, ab, dr, dg, db, qr, qg, qb = _light_parts(lights[i], nx, ny, nz, px, py, pz, vx, vy, vz, mat,
+                                                          amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, features)
+        if (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
+            vis = visibility[shadow_slot[i]]
+            dr, dg, db = _scaled(vis, dr), _scaled(vis, dg), _scaled(vis, db)
+            qr, qg, qb = _scaled(vis, qr), _scaled(vis, qg), _scaled(vis, qb)
+        if (features & SEPARATE_SPECULAR) != 0:
+            r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
+            sr, sg, sb = sr + qr, sg + qg, sb + qb
+        else:
+            r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
+    return _clamp01(r), _clamp01(g), _clamp01(b), _clamp01(sr), _clamp01(sg), _clamp01(sb)
+
+
+# --- Gouraud and flat: terms at the vertices, summed per pixel --------------------------
+
+def term_layout(features: int, n_slots: int) -> tuple[int, int, int]:
+    """(base width, width per shadow slot, total) of the per-vertex terms.
+
+    base: the primary color (3) and, with SEPARATE_SPECULAR, the secondary
+    (3); then per shadow-casting light its diffuse + specular (3), or its
+    diffuse (3) and specular (3) apart with SEPARATE_SPECULAR.
+    """
+    base = 6 if features & SEPARATE_SPECULAR else 3
+    per_slot = (6 if features & SEPARATE_SPECULAR else 3) if features & SHADOWS else 0
+    return base, per_slot, base + per_slot * n_slots
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cap(x):
+    return min(max(x, 0.0), TERM_CAP)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def light_vertex_terms(normals, positions, mat, vertex_colors, lights, global_ambient, shadow_slot, n_slots,
+                       features, out):
+    """out[v] = the terms of vertex v in term_layout's order.
+
+    The base holds the emission, the global ambient, every light that casts
+    no shadow, and the ambient term of every light that does. With no
+    shadow slot (n_slots = 0) the colors are clamped here, at the vertex,
+    as OpenGL's Gouraud; otherwise everything stays unclamped (capped at
+    TERM_CAP) until combine_terms has added the visible terms.
+    """
+    literally(features)
+    use_colors = vertex_colors.shape[0] > 0
+    separate = (features & SEPARATE_SPECULAR) != 0
+    base = 6 if separate else 3
+    per_slot = 6 if separate else 3
+    for v in prange(normals.shape[0]):
+        if use_colors:
+            amb_r, amb_g, amb_b = vertex_colors[v, 0], vertex_colors[v, 1], vertex_colors[v, 2]
+            dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
+        else:
+            amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
+            dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+        nx, ny, nz = normals[v, 0], normals[v, 1], normals[v, 2]
+        px, py, pz = positions[v, 0], positions[v, 1], positions[v, 2]
+        r, g, b = _unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
+        sr, sg, sb = 0.0, 0.0, 0.0
+        for c in range(base, out.shape[1]):
+            out[v, c] = 0.0
+        vx, vy, vz = _view_vector(px, py, pz, features)
+        for i in range(lights.shape[0]):
+            ar, ag, ab, dr, dg, db, qr, qg, qb = _light_parts(lights[i], nx, ny, nz, px, py, pz, vx, vy, vz, mat,
+                                                              amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, features)
+            slot = shadow_slot[i] if (features & SHADOWS) != 0 else -1
+            if slot >= 0:
+                r, g, b = r + ar, g + ag, b + ab
+                o = base + slot * per_slot
+                if separate:
+                    out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr), _cap(dg), _cap(db)
+                    out[v, o + 3], out[v, o + 4], out[v, o + 5] = _cap(qr), _cap(qg), _cap(qb)
+                else:
+                    out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr + qr), _cap(dg + qg), _cap(db + qb)
+            elif separate:
+                r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
+                sr, sg, sb = sr + qr, sg + qg, sb + qb
+            else:
+                r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
+        if n_slots == 0:
+            out[v, 0], out[v, 1], out[v, 2] = _clamp01(r), _clamp01(g), _clamp01(b)
+            if separate:
+                out[v, 3], out[v, 4], out[v, 5] = _clamp01(sr), _clamp01(sg), _clamp01(sb)
+        else:
+            out[v, 0], out[v, 1], out[v, 2] = _cap(r), _cap(g), _cap(b)
+            if separate:
+                out[v, 3], out[v, 4], out[v, 5] = _cap(sr), _cap(sg), _cap(sb)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def combine_terms(attrs, n_slots, visibility, texel, features, out):
+    """Per fragment: primary = base + sum of visible terms, likewise the secondary; each clamped;
+    then times the texel (TEXTURE), plus the secondary, clamped.
+
+    attrs[k] starts with the terms of term_layout; visibility[k, j] is
+    shadow slot j's (unused without SHADOWS); texel[k] the RGBA texel
+    (unused without TEXTURE).
+    """
+    literally(features)
+    separate = (features & SEPARATE_SPECULAR) != 0
+    base = 6 if separate else 3
+    per_slot = 6 if separate else 3
+    for k in prange(attrs.shape[0]):
+        for c in range(3):
+            p = float(attrs[k, c])
+            s = float(attrs[k, 3 + c]) if separate else 0.0
+            if (features & SHADOWS) != 0:
+                for j in range(n_slots):
+                    vis = float(visibility[k, j])
+                    o = base + j * per_slot
+                    p += _scaled(vis, float(attrs[k, o + c]))
+                    if separate:
+                        s += _scaled(vis, float(attrs[k, o + 3 + c]))
+            p, s = _clamp01(p), _clamp01(s)
+            if (features & TEXTURE) != 0:
+                p *= texel[k, c]
+            out[k, c] = _clamp01(p + s)
+
+
+# --- Phong: every fragment lit -----------------------------------------------------------
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def shade_fragments(attrs, faces, face_material, face_back, face_normal, face_colored, materials, color_col,
+                    lights, global_ambient, shadow_slot, visibility, texel, features, out):
+    """Phong shading of a list of fragments, with the effects: out[k] = fragment k's color.
+
+    attrs[k] holds (n, p) and, from color_col on, the vertex color, which
+    stands in for the material's ambient and diffuse where the face's
+    object has vertex colors (face_colored); the normal is renormalized here (the face's own where
+    interpolation cancelled it), negated for back faces lit as such, as
+    lighting.shade_pixels does. The texel (TEXTURE) multiplies the primary
+    color, the secondary is added after it, and the sum is clamped.
+    """
+    literally(features)
+    for k in prange(attrs.shape[0]):
+        f = faces[k]
+        nx, ny, nz = float(attrs[k, 0]), float(attrs[k, 1]), float(attrs[k, 2])
+        length = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if length > 0.0 and math.isfinite(length):
+            nx, ny, nz = nx / length, ny / length, nz / length
+        else:
+            nx, ny, nz = face_normal[f, 0], face_normal[f, 1], face_normal[f, 2]
+        if face_back[f]:
+            nx, ny, nz = -nx, -ny, -nz
+        mat = materials[face_material[f]]
+        if face_colored[f]:
+            amb_r, amb_g, amb_b = attrs[k, color_col], attrs[k, color_col + 1], attrs[k, color_col + 2]
+            dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
+        else:
+            amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
+            dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+        r, g, b, sr, sg, sb = light_point_split(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]),
+                                                float(attrs[k, 5]), mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
+                                                lights, global_ambient, shadow_slot, visibility[k], features)
+        if (features & TEXTURE) != 0:
+            r, g, b = r * texel[k, 0], g * texel[k, 1], b * texel[k, 2]
+        out[k, 0], out[k, 1], out[k, 2] = _clamp01(r + sr), _clamp01(g + sg), _clamp01(b + sb)
+
+
+def no_visibility(n: int) -> np.ndarray:
+    """The visibility argument of a frame without shadows: never read."""
+    return np.ones((n, 1), np.float32)

@@ -1,0 +1,25 @@
+"""The frame does not depend on the thread count: bands are fixed-size and disjoint."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+
+
+@pytest.mark.parametrize("mode", ["gouraud", "phong", "hidden-line"])
+def test_one_and_two_threads_give_bit_identical_frames(tmp_path, mode):
+    frames = []
+    for threads in ("1", "2"):
+        out = tmp_path / f"t{threads}.npy"
+        env = dict(os.environ, NUMBA_NUM_THREADS=threads)
+        subprocess.run([sys.executable, "-m", "scanshade", "render", str(SCENES / "teapot.toml"), "-o", str(out),
+                        "--shading", mode, "--size", "320x240"], env=env, check=True, capture_output=True)
+        frames.append(np.load(out))
+    assert frames[0].shape == (240, 320, 3)
+    assert (frames[0] != frames[0][0, 0]).any()       # a picture, not a cleared frame
+    assert frames[0].tobytes() == frames[1].tobytes()
