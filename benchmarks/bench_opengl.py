@@ -49,8 +49,17 @@ def load_case(name):
     from scanshade.scene.load import scene_from_dict
 
     if name in SCENES:
-        return scanshade.load_scene(ROOT / "scenes" / f"{name}.toml")
+        return without_effects(scanshade.load_scene(ROOT / "scenes" / f"{name}.toml"))
     return scene_from_dict(SPHERE_200K, "sphere_200k.toml", ROOT)
+
+
+def without_effects(scene):
+    """Fixed-function lighting only, as the OpenGL side draws it: no shadows, textures or blending."""
+    import dataclasses
+
+    objects = tuple(dataclasses.replace(o, texture="", material=dataclasses.replace(o.material, alpha=1.0))
+                    for o in scene.objects)
+    return dataclasses.replace(scene, objects=objects, render=dataclasses.replace(scene.render, shadows=False))
 
 
 def median_ms(draw, frames):

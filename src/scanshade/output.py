@@ -40,6 +40,16 @@ def encode(image: np.ndarray, suffix: str) -> bytes:
     raise ValueError(f"unknown output format {suffix!r}: expected one of {', '.join(FORMATS)}")
 
 
+def _new_file_mode(path: Path) -> int:
+    """An existing file's mode is kept; a new file gets 0666 less the umask."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def write_atomic(path: str | os.PathLike, data: bytes) -> None:
     """Write bytes to path through a temporary file and a rename."""
     path = Path(path)
@@ -47,6 +57,7 @@ def write_atomic(path: str | os.PathLike, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
+        os.chmod(tmp, _new_file_mode(path))   # mkstemp makes 0600; a written file gets what open() would give
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -60,8 +60,12 @@ def test_a_turntable_needs_an_animation_format(tmp_path, cli):
     assert "a turntable is an animation: expected .gif or .mp4" in result.stderr
 
 
-@pytest.mark.skipif(has_mp4(), reason="imageio's ffmpeg plugin is installed")
-def test_mp4_without_the_ffmpeg_plugin_says_what_to_install(tmp_path, cli):
+def test_mp4_without_the_ffmpeg_plugin_says_what_to_install(tmp_path, cli, monkeypatch):
+    import importlib.util
+
+    real_find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "imageio_ffmpeg" else real_find_spec(name, *a))
     result = cli("render", tiny_scene(tmp_path / "s.toml"), "--turntable", 3, "-o", tmp_path / "spin.mp4")
     assert result.exit_code == 2 and "pip install imageio[ffmpeg]" in result.stderr
 

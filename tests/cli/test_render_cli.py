@@ -272,3 +272,22 @@ def test_python_dash_m_scanshade_help():
     assert result.returncode == 0, result.stderr
     assert "render" in result.stdout
     assert "Traceback" not in result.stderr
+
+
+def test_a_written_file_gets_the_usual_permissions(tmp_path):
+    import os
+    import stat
+
+    from scanshade.output import write_atomic
+
+    umask = os.umask(0o022)
+    try:
+        write_atomic(tmp_path / "new.png", b"x")
+        assert stat.S_IMODE((tmp_path / "new.png").stat().st_mode) == 0o644
+        (tmp_path / "kept.png").write_bytes(b"old")
+        os.chmod(tmp_path / "kept.png", 0o640)
+        write_atomic(tmp_path / "kept.png", b"new")
+        assert stat.S_IMODE((tmp_path / "kept.png").stat().st_mode) == 0o640
+        assert (tmp_path / "kept.png").read_bytes() == b"new"
+    finally:
+        os.umask(umask)
