@@ -6,12 +6,13 @@ status 2; never a traceback.
 
 from __future__ import annotations
 
-import sys
 import time
 from importlib import resources
 from pathlib import Path
 
 import click
+
+from scanshade.cliutil import fail, parse_size
 
 from scanshade import __version__
 from scanshade.errors import SceneError
@@ -24,21 +25,8 @@ def builtin_scene_path() -> Path:
     return Path(str(resources.files("scanshade") / "data" / "teapot.toml"))
 
 
-def _parse_size(ctx, param, value):
-    if value is None:
-        return None
-    try:
-        w, h = (int(v) for v in value.lower().split("x"))
-    except ValueError:
-        raise click.BadParameter(f"expected WIDTHxHEIGHT such as 640x480, got {value!r}")
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise click.BadParameter(f"width and height must be 1..16384, got {value!r}")
-    return w, h
 
 
-def _fail(message: str) -> None:
-    click.echo(f"scanshade: error: {message}", err=True)
-    sys.exit(2)
 
 
 def _print_stats(stats, load_s: float, write_s: float) -> None:
@@ -62,7 +50,7 @@ def _explain(scene, shading, specular, size) -> None:
         # The plan reads mesh files (an OBJ may bring its own texture): their errors are the scene's too.
         text = explain(with_overrides(loaded, shading=shading, specular=specular, size=size))
     except SceneError as error:
-        _fail(str(error))
+        fail(str(error))
     click.echo(text)
 
 
@@ -83,7 +71,7 @@ def main():
               help="Output file: .png (8-bit RGB) or .npy (float32 array).")
 @click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading.")
 @click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular.")
-@click.option("--size", callback=_parse_size, metavar="WxH", help="Override width and height, e.g. 1920x1080.")
+@click.option("--size", callback=parse_size, metavar="WxH", help="Override width and height, e.g. 1920x1080.")
 @click.option("--stats", is_flag=True, help="Print where the time went and what was drawn.")
 @click.option("--explain", is_flag=True,
               help="Print the effect plan: what is computed per light and object, and which kernel variant runs.")
@@ -116,9 +104,9 @@ def render(scene, output, shading, specular, size, stats, explain, turntable):
         return
     suffix = output.suffix.lower()
     if suffix not in FORMATS:
-        _fail(f"{output}: unknown output format {suffix or '(none)'!r}: expected one of {', '.join(FORMATS)}")
+        fail(f"{output}: unknown output format {suffix or '(none)'!r}: expected one of {', '.join(FORMATS)}")
     if not output.parent.exists():
-        _fail(f"{output}: the folder {str(output.parent)!r} does not exist")
+        fail(f"{output}: the folder {str(output.parent)!r} does not exist")
     try:
         t0 = time.perf_counter()
         from scanshade.pipeline import RenderStats, render as render_scene
@@ -132,9 +120,9 @@ def render(scene, output, shading, specular, size, stats, explain, turntable):
         write_atomic(output, encode(image, suffix))
         t3 = time.perf_counter()
     except SceneError as error:
-        _fail(str(error))
+        fail(str(error))
     except OSError as error:
-        _fail(f"{output}: cannot write: {error.strerror or error}")
+        fail(f"{output}: cannot write: {error.strerror or error}")
     if stats:
         click.echo(f"{output}: {image.shape[1]}x{image.shape[0]}, {loaded.render.shading if shading is None else shading}")
         _print_stats(frame_stats, t1 - t0, t3 - t2)

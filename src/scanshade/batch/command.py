@@ -14,6 +14,8 @@ from pathlib import Path
 
 import click
 
+from scanshade.cliutil import fail, parse_size
+
 from scanshade.errors import SceneError
 
 from .jobs import Batch, BatchError, Job, Summary, cpu_count, scene_inputs
@@ -22,21 +24,8 @@ from .jobs import Batch, BatchError, Job, Summary, cpu_count, scene_inputs
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
 
 
-def _fail(message: str) -> None:
-    click.echo(f"scanshade: error: {message}", err=True)
-    sys.exit(2)
 
 
-def _parse_size(ctx, param, value):
-    if value is None:
-        return None
-    try:
-        w, h = (int(v) for v in value.lower().split("x"))
-    except ValueError:
-        raise click.BadParameter(f"expected WIDTHxHEIGHT such as 256x256, got {value!r}")
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise click.BadParameter(f"width and height must be 1..16384, got {value!r}")
-    return w, h
 
 
 def _common(command):
@@ -45,7 +34,7 @@ def _common(command):
         click.option("-o", "--output", "out_dir", required=True,
                      type=click.Path(file_okay=False, path_type=Path),
                      help="Output folder (made if missing)."),
-        click.option("--size", callback=_parse_size, metavar="WxH", help="Image size, e.g. 256x256."),
+        click.option("--size", callback=parse_size, metavar="WxH", help="Image size, e.g. 256x256."),
         click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading."),
         click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular."),
         click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
@@ -63,7 +52,7 @@ def _output_folder(out_dir: Path) -> Path:
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        _fail(f"{out_dir}: cannot make the output folder: {error.strerror or error}")
+        fail(f"{out_dir}: cannot make the output folder: {error.strerror or error}")
     return out_dir
 
 
@@ -81,7 +70,7 @@ def _run(batch: Batch, jobs: int | None, scheduler: str | None) -> Summary:
                 bar.update(1, job.output.name)
             return batch.run(workers=jobs, scheduler=scheduler, progress=advance)
     except BatchError as error:
-        _fail(str(error))
+        fail(str(error))
     except KeyboardInterrupt:
         click.echo("scanshade: interrupted; finished images are kept, a rerun goes on from there", err=True)
         sys.exit(130)
@@ -144,7 +133,7 @@ def materials(out_dir, size, shading, specular, jobs, force, scheduler, extra):
         job_list = material_jobs(out_dir, extra=extra, size=size or (256, 256),
                                  shading=shading or "phong", specular=specular)
     except SceneError as error:
-        _fail(str(error))
+        fail(str(error))
     _render_all(job_list, out_dir, force, jobs, scheduler,
                 sheet={"columns": columns_for(len(job_list)), "labels": [job.name for job in job_list]})
 
@@ -169,7 +158,7 @@ def sweep(sweep_file, out_dir, size, shading, specular, jobs, force, scheduler):
     try:
         plan = load_sweep(sweep_file)
     except SceneError as error:
-        _fail(str(error))
+        fail(str(error))
     job_list = sweep_jobs(plan, out_dir, shading=shading, specular=specular, size=size)
     _render_all(job_list, out_dir, force, jobs, scheduler, sheet=sheet_labels(plan))
 
@@ -184,7 +173,7 @@ def scene_jobs(scenes, out_dir: Path, *, shading=None, specular=None, size=None)
         path = Path(path)
         output = out_dir / f"{path.stem}.png"
         if output.name in taken:
-            _fail(f"{path}: would overwrite the image of {taken[output.name]} ({output}); "
+            fail(f"{path}: would overwrite the image of {taken[output.name]} ({output}); "
                   "scene files of one batch need different names")
         taken[output.name] = path
         try:

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import click
 
+from scanshade.cliutil import fail, parse_size
+
 MODES = ("flat", "gouraud", "phong")
 DEFAULT_TESSELLATIONS = "8,16,32,64,128,256"
 MIN_TESSELLATION = 4   # a sphere needs 3 slices and 2 stacks: N = 4 is the coarsest with N / 2 >= 2
@@ -41,19 +43,8 @@ def _tessellations(ctx, param, value):
     return tuple(sorted(set(counts)))
 
 
-def _size(ctx, param, value):
-    try:
-        w, h = (int(v) for v in value.lower().split("x"))
-    except ValueError:
-        raise click.BadParameter(f"expected WIDTHxHEIGHT such as 640x480, got {value!r}") from None
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise click.BadParameter(f"width and height must be 1..16384, got {value!r}")
-    return w, h
 
 
-def _fail(message: str) -> None:
-    click.echo(f"scanshade: error: {message}", err=True)
-    sys.exit(2)
 
 
 def _run_with_progress(scene, modes, tessellations, size, repeat):
@@ -80,7 +71,7 @@ def _run_with_progress(scene, modes, tessellations, size, repeat):
               help="Shading modes to measure; flat is measured at the provoking vertex and at the centroid.")
 @click.option("--tessellations", default=DEFAULT_TESSELLATIONS, show_default=True, callback=_tessellations,
               help="Tessellations N: sphere slices N, stacks N/2; torus rings N, sides N/2; teapot grid N.")
-@click.option("--size", default="640x480", show_default=True, callback=_size, metavar="WxH",
+@click.option("--size", default="640x480", show_default=True, callback=parse_size, metavar="WxH",
               help="Image size.")
 @click.option("--repeat", default=5, show_default=True, type=click.IntRange(min=1),
               help="Timed renders per mode and tessellation (after one warm-up).")
@@ -106,14 +97,14 @@ def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
 
     for path in (json_path, plot_path):
         if path is not None and not path.parent.exists():
-            _fail(f"{path}: the folder {str(path.parent)!r} does not exist")
+            fail(f"{path}: the folder {str(path.parent)!r} does not exist")
     if plot_path is not None:
         from scanshade.bench.plot import PlotUnavailable, require_matplotlib
 
         try:
             require_matplotlib()
         except PlotUnavailable as error:
-            _fail(str(error))
+            fail(str(error))
     try:
         from scanshade.bench.reference import measured_kind
         from scanshade.bench.run import text_table
@@ -123,7 +114,7 @@ def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
         measured_kind(loaded)   # before any work: is the first object measurable?
         result = _run_with_progress(loaded, modes, tessellations, size, repeat)
     except ScanshadeError as error:
-        _fail(str(error))
+        fail(str(error))
     click.echo(text_table(result))
     try:
         if json_path is not None:
@@ -135,4 +126,4 @@ def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
 
             plot_tradeoff(result, plot_path)
     except OSError as error:
-        _fail(f"cannot write: {error.strerror or error}")
+        fail(f"cannot write: {error.strerror or error}")
