@@ -30,10 +30,12 @@ test-boundscheck: $(STAMP)
 clean:
 	rm -rf $(VENV) teapot.png
 
-# scanshade against OpenGL itself (Mesa's OSMesa); .ci/install-reference installs the system libraries.
+# scanshade against OpenGL itself: Mesa through OSMesa, then through an EGL surfaceless context
+# (the way where OSMesa is gone, Mesa >= 25.1); .ci/install-reference installs the system libraries.
 test-reference: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[reference]'
 	$(BIN)/python -m pytest -q -rs tests/reference
+	SCANSHADE_GL_PLATFORM=egl $(BIN)/python -m pytest -q -rs tests/reference
 
 # The README's gallery: every example scene in every mode.
 gallery: $(STAMP)

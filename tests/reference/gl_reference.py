@@ -31,40 +31,132 @@ import sys
 
 import numpy as np
 
-# PyOpenGL picks its platform once, when it is first imported.
-_imported_elsewhere = "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM") != "osmesa"
-os.environ["PYOPENGL_PLATFORM"] = "osmesa"
+# PyOpenGL picks its platform once, when it is first imported. OSMesa where
+# it is installed (Mesa 25.1 removed it); else an EGL surfaceless context
+# (libegl-mesa0) drawing into a framebuffer object: the same llvmpipe.
+# SCANSHADE_GL_PLATFORM=osmesa|egl chooses explicitly.
+def _choose_platform() -> str:
+    import ctypes.util
 
-INSTALL_HINT = "apt-get install libosmesa6 libglu1-mesa, then pip install -e '.[reference]'"
+    chosen = os.environ.get("SCANSHADE_GL_PLATFORM")
+    if chosen in ("osmesa", "egl"):
+        return chosen
+    return "osmesa" if ctypes.util.find_library("OSMesa") else "egl"
 
-_gl = None          # (GL, GLU, osmesa) once imported
-_problem = None     # why OpenGL through OSMesa cannot be used, once known
+
+PLATFORM = _choose_platform()
+_imported_elsewhere = "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM") != PLATFORM
+os.environ["PYOPENGL_PLATFORM"] = PLATFORM
+
+INSTALL_HINT = ("apt-get install libosmesa6 libglu1-mesa (or libegl-mesa0 libglu1-mesa), "
+                "then pip install -e '.[reference]'")
+
+_gl = None          # (GL, GLU, osmesa or None) once imported
+_problem = None     # why OpenGL cannot be used here, once known
+_EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
+_EGL_CONTEXT_OPENGL_PROFILE_MASK = 0x30FD
+_EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT = 0x2
 
 
 def _load():
-    """Import PyOpenGL on OSMesa, or remember why it is absent.
+    """Import PyOpenGL on OSMesa or EGL, or remember why it is absent.
 
-    Only a missing piece (PyOpenGL, libOSMesa, libGLU) is a reason to skip;
-    an OSMesa that is there but fails to render is a failure, raised where
-    the context is made.
+    Only a missing piece (PyOpenGL, libOSMesa or libEGL, libGLU) is a reason
+    to skip; a library that is there but fails to render is a failure,
+    raised where the context is made.
     """
     global _gl, _problem
     if _gl is not None or _problem is not None:
         return
     if _imported_elsewhere:
-        _problem = "PyOpenGL was imported before PYOPENGL_PLATFORM was set to osmesa"
+        _problem = f"PyOpenGL was imported before PYOPENGL_PLATFORM was set to {PLATFORM}"
         return
     try:
-        from OpenGL import GL, GLU, osmesa
-    except Exception as error:  # ImportError, or PyOpenGL failing to find libOSMesa
-        _problem = f"PyOpenGL with OSMesa is not usable ({type(error).__name__}: {error})"
+        from OpenGL import GL, GLU
+        if PLATFORM == "osmesa":
+            from OpenGL import osmesa
+        else:
+            from OpenGL import EGL  # noqa: F401
+            osmesa = None
+    except Exception as error:  # ImportError, or PyOpenGL failing to find its library
+        _problem = f"PyOpenGL with {PLATFORM} is not usable ({type(error).__name__}: {error})"
         return
-    # The import has loaded libOSMesa already (it fails without it); libGLU is
-    # loaded on its own, and PyOpenGL's functions are false when their library is absent.
+    # PyOpenGL's functions are false when their library is absent.
     if not GLU.gluLookAt:
         _problem = "libGLU is missing"
         return
     _gl = (GL, GLU, osmesa)
+
+
+class _Context:
+    """A current OpenGL context drawing into a float RGBA buffer of width x height, with depth."""
+
+    def __init__(self, width, height):
+        self.width, self.height = width, height
+
+    def __enter__(self):
+        GL, _, osmesa = _gl
+        if osmesa is not None:
+            self.buffer = np.zeros((self.height, self.width, 4), np.float32)
+            self.ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
+            if not self.ctx:
+                raise RuntimeError("OSMesaCreateContextExt failed")
+            if not osmesa.OSMesaMakeCurrent(self.ctx, self.buffer, GL.GL_FLOAT, self.width, self.height):
+                osmesa.OSMesaDestroyContext(self.ctx)
+                raise RuntimeError("OSMesaMakeCurrent failed")
+            return self
+        self._egl_current()
+        self._framebuffer(GL)
+        return self
+
+    def _egl_current(self):
+        import ctypes
+
+        from OpenGL import EGL
+        from OpenGL.EGL.EXT.platform_base import eglGetPlatformDisplayEXT
+
+        self.display = eglGetPlatformDisplayEXT(_EGL_PLATFORM_SURFACELESS_MESA, None, None)
+        major, minor = EGL.EGLint(), EGL.EGLint()
+        if not EGL.eglInitialize(self.display, ctypes.pointer(major), ctypes.pointer(minor)):
+            raise RuntimeError("eglInitialize failed on the surfaceless platform")
+        EGL.eglBindAPI(EGL.EGL_OPENGL_API)
+        wanted = (EGL.EGLint * 5)(EGL.EGL_SURFACE_TYPE, EGL.EGL_PBUFFER_BIT,
+                                  EGL.EGL_RENDERABLE_TYPE, EGL.EGL_OPENGL_BIT, EGL.EGL_NONE)
+        config, count = EGL.EGLConfig(), EGL.EGLint()
+        if not EGL.eglChooseConfig(self.display, wanted, ctypes.pointer(config), 1, ctypes.pointer(count)) \
+                or count.value < 1:
+            raise RuntimeError("no EGL config for desktop OpenGL")
+        profile = (EGL.EGLint * 3)(_EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                   _EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT, EGL.EGL_NONE)
+        self.ctx = EGL.eglCreateContext(self.display, config, EGL.EGL_NO_CONTEXT, profile)
+        if not self.ctx or not EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, self.ctx):
+            raise RuntimeError("no current EGL compatibility-profile context")
+
+    def _framebuffer(self, GL):
+        """Surfaceless: the picture goes to a framebuffer object with a float color and a depth buffer."""
+        self.fbo = GL.glGenFramebuffers(1)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
+        self.renderbuffers = GL.glGenRenderbuffers(2)
+        for rb, storage, attachment in zip(self.renderbuffers, (GL.GL_RGBA32F, GL.GL_DEPTH_COMPONENT24),
+                                           (GL.GL_COLOR_ATTACHMENT0, GL.GL_DEPTH_ATTACHMENT)):
+            GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
+            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, storage, self.width, self.height)
+            GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, attachment, GL.GL_RENDERBUFFER, rb)
+        if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
+            raise RuntimeError("the framebuffer object is incomplete")
+
+    def __exit__(self, *exc):
+        GL, _, osmesa = _gl
+        if osmesa is not None:
+            osmesa.OSMesaDestroyContext(self.ctx)
+            return False
+        from OpenGL import EGL
+
+        GL.glDeleteRenderbuffers(2, self.renderbuffers)
+        GL.glDeleteFramebuffers(1, [self.fbo])
+        EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, EGL.EGL_NO_CONTEXT)
+        EGL.eglDestroyContext(self.display, self.ctx)
+        return False
 
 
 def unavailable() -> str | None:
@@ -311,7 +403,7 @@ def render_gl(scene, *, glsl: bool | None = None):
     _load()
     if _problem is not None:
         raise RuntimeError(f"{_problem}; {INSTALL_HINT}")
-    GL, GLU, osmesa = _gl
+    GL, GLU, _ = _gl
     r, cam, lm = scene.render, scene.camera, scene.light_model
     if r.shading not in SUPPORTED_SHADING:
         raise ValueError(f"the OpenGL reference draws {SUPPORTED_SHADING}, not {r.shading!r}")
@@ -325,13 +417,7 @@ def render_gl(scene, *, glsl: bool | None = None):
     meshes = [_mesh_arrays(obj, i, scene) for i, obj in enumerate(scene.objects)]
 
     width, height = r.width, r.height
-    buffer = np.zeros((height, width, 4), np.float32)
-    ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
-    if not ctx:
-        raise RuntimeError("OSMesaCreateContextExt failed")
-    try:
-        if not osmesa.OSMesaMakeCurrent(ctx, buffer, GL.GL_FLOAT, width, height):
-            raise RuntimeError("OSMesaMakeCurrent failed")
+    with _Context(width, height):
         GL.glViewport(0, 0, width, height)
         GL.glClearColor(*[float(x) for x in r.background], 0.0)   # alpha 0: not covered
         GL.glClearDepth(1.0)
@@ -414,8 +500,6 @@ def render_gl(scene, *, glsl: bool | None = None):
         if program is not None:
             GL.glUseProgram(0)
             GL.glDeleteProgram(program)
-    finally:
-        osmesa.OSMesaDestroyContext(ctx)
     rgba = rgba[::-1]   # OpenGL's row 0 is the bottom one
     return np.ascontiguousarray(rgba[..., :3]), rgba[..., 3] > 0.5
 

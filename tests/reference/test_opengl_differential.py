@@ -526,3 +526,16 @@ def test_vertex_colors_are_color_material(tmp_path, shading):
         assert_unlit(ours, ours_covered, *gl_reference.render_gl(scene))
     else:
         assert_close(measure(ours, ours_covered, *gl_reference.render_gl(scene)))
+
+
+def test_the_reference_is_mesa_llvmpipe_on_the_chosen_platform():
+    import os
+
+    ref = gl_reference
+    expected = os.environ.get("SCANSHADE_GL_PLATFORM") or ref.PLATFORM
+    assert ref.PLATFORM == expected and os.environ["PYOPENGL_PLATFORM"] == expected
+    GL = ref._gl[0]
+    with ref._Context(4, 4):
+        renderer = GL.glGetString(GL.GL_RENDERER).decode()
+        version = GL.glGetString(GL.GL_VERSION).decode()
+    assert "llvmpipe" in renderer and "Mesa" in version
