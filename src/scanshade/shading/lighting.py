@@ -133,6 +133,33 @@ def _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, shininess, fea
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features):
+    """e + a_global * rho_a: the color before any light, each term only when its bit is on."""
+    r, g, b = 0.0, 0.0, 0.0
+    if (features & EMISSION) != 0:
+        r, g, b = mat[M_EMI], mat[M_EMI + 1], mat[M_EMI + 2]
+    if (features & GLOBAL_AMBIENT) != 0:
+        r += global_ambient[0] * amb_r
+        g += global_ambient[1] * amb_g
+        b += global_ambient[2] * amb_b
+    return r, g, b
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def pixel_normal(nx, ny, nz, f, face_normal, face_back):
+    """An interpolated normal renormalized; the face's normal where interpolation cancelled it
+    (length 0 or not finite); negated on a back face lit as one (two-sided lighting)."""
+    length = math.sqrt(nx * nx + ny * ny + nz * nz)
+    if length > 0.0 and math.isfinite(length):
+        nx, ny, nz = nx / length, ny / length, nz / length
+    else:
+        nx, ny, nz = face_normal[f, 0], face_normal[f, 1], face_normal[f, 2]
+    if face_back[f]:
+        nx, ny, nz = -nx, -ny, -nz
+    return nx, ny, nz
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
                 lights, global_ambient, features):
     """The clamped color at one point: unit normal n, eye-space position p.
@@ -142,13 +169,7 @@ def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, 
     `features` (shading/plan.py) is a compile-time constant: the terms
     whose bits are clear are not in the compiled code.
     """
-    r, g, b = 0.0, 0.0, 0.0
-    if (features & EMISSION) != 0:
-        r, g, b = mat[M_EMI], mat[M_EMI + 1], mat[M_EMI + 2]
-    if (features & GLOBAL_AMBIENT) != 0:
-        r += global_ambient[0] * amb_r
-        g += global_ambient[1] * amb_g
-        b += global_ambient[2] * amb_b
+    r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
     vx, vy, vz = 0.0, 0.0, 1.0
     if (features & LOCAL_VIEWER) != 0:
         length = math.sqrt(px * px + py * py + pz * pz)
@@ -223,14 +244,8 @@ def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materi
             f = id_buf[y, x]
             if f < 0:
                 continue
-            nx, ny, nz = attr_buf[y, x, 0], attr_buf[y, x, 1], attr_buf[y, x, 2]
-            length = math.sqrt(nx * nx + ny * ny + nz * nz)
-            if length > 0.0 and math.isfinite(length):
-                nx, ny, nz = nx / length, ny / length, nz / length
-            else:
-                nx, ny, nz = face_normal[f, 0], face_normal[f, 1], face_normal[f, 2]
-            if face_back[f]:
-                nx, ny, nz = -nx, -ny, -nz
+            nx, ny, nz = pixel_normal(attr_buf[y, x, 0], attr_buf[y, x, 1], attr_buf[y, x, 2],
+                                      f, face_normal, face_back)
             mat = materials[face_material[f]]
             if use_colors:
                 ar, ag, ab = attr_buf[y, x, 6], attr_buf[y, x, 7], attr_buf[y, x, 8]

@@ -30,9 +30,9 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_AMB, M_DIF, M_EMI, M_SHINE, M_SPE,
-                                        _specular_factor, _to_light)
-from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT_AMBIENT, LOCAL_VIEWER,
+from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_AMB, M_DIF, M_SHINE, M_SPE,
+                                        _specular_factor, _to_light, pixel_normal, unlit_part)
+from scanshade.shading.plan import (ATTENUATION, LIGHT_AMBIENT, LOCAL_VIEWER,
                                     SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, TEXTURE)
 
 # Unclamped per-vertex terms are capped here, so that an infinite attenuation (a
@@ -90,19 +90,6 @@ def _light_parts(light, nx, ny, nz, px, py, pz, vx, vy, vz, mat, amb_r, amb_g, a
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features):
-    """e + a_global * rho_a."""
-    r, g, b = 0.0, 0.0, 0.0
-    if (features & EMISSION) != 0:
-        r, g, b = mat[M_EMI], mat[M_EMI + 1], mat[M_EMI + 2]
-    if (features & GLOBAL_AMBIENT) != 0:
-        r += global_ambient[0] * amb_r
-        g += global_ambient[1] * amb_g
-        b += global_ambient[2] * amb_b
-    return r, g, b
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def light_point_split(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
                       lights, global_ambient, shadow_slot, visibility, features):
     """(primary, secondary) at one point, each clamped: six values.
@@ -112,7 +99,7 @@ def light_point_split(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, d
     secondary color holds the specular terms with SEPARATE_SPECULAR, else
     it is 0 and they are in the primary color.
     """
-    r, g, b = _unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
+    r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
     sr, sg, sb = 0.0, 0.0, 0.0
     vx, vy, vz = _view_vector(px, py, pz, features)
     for i in range(lights.shape[0]):
@@ -174,7 +161,7 @@ def light_vertex_terms(normals, positions, mat, vertex_colors, lights, global_am
             dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
         nx, ny, nz = normals[v, 0], normals[v, 1], normals[v, 2]
         px, py, pz = positions[v, 0], positions[v, 1], positions[v, 2]
-        r, g, b = _unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
+        r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
         sr, sg, sb = 0.0, 0.0, 0.0
         for c in range(base, out.shape[1]):
             out[v, c] = 0.0
@@ -253,14 +240,8 @@ def shade_fragments(attrs, faces, face_material, face_back, face_normal, face_co
     literally(features)
     for k in prange(attrs.shape[0]):
         f = faces[k]
-        nx, ny, nz = float(attrs[k, 0]), float(attrs[k, 1]), float(attrs[k, 2])
-        length = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if length > 0.0 and math.isfinite(length):
-            nx, ny, nz = nx / length, ny / length, nz / length
-        else:
-            nx, ny, nz = face_normal[f, 0], face_normal[f, 1], face_normal[f, 2]
-        if face_back[f]:
-            nx, ny, nz = -nx, -ny, -nz
+        nx, ny, nz = pixel_normal(float(attrs[k, 0]), float(attrs[k, 1]), float(attrs[k, 2]),
+                                  f, face_normal, face_back)
         mat = materials[face_material[f]]
         if face_colored[f]:
             amb_r, amb_g, amb_b = attrs[k, color_col], attrs[k, color_col + 1], attrs[k, color_col + 2]
