@@ -18,7 +18,8 @@ import numpy as np
 from scanshade.geometry import transform
 from scanshade.geometry.clip import clip_segments, clip_triangles
 from scanshade.geometry.vertex import object_geometry
-from scanshade.raster.edges import snap
+from scanshade.raster import framebuffer
+from scanshade.raster.edges import snap, window_coords
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import lighting
 from scanshade.shading.faces import paint_faces
@@ -176,18 +177,17 @@ def _phong_attributes(part: _Part):
 
 
 def _window(pos: np.ndarray, tris: np.ndarray, width: int, height: int):
-    """Divide and viewport for the vertices the triangles use: snapped x, y; z; 1/w."""
-    used = np.zeros(len(pos), bool)
-    used[tris.ravel()] = True
-    w = np.where(used, pos[:, 3], 1.0)
-    ndc = np.where(used[:, None], pos[:, :3] / w[:, None], 0.0)
-    xy = np.column_stack(((ndc[:, 0] + 1.0) * (width / 2.0), (ndc[:, 1] + 1.0) * (height / 2.0)))
-    fixed = snap(xy)
-    return fixed[:, 0].copy(), fixed[:, 1].copy(), (ndc[:, 2] + 1.0) * 0.5, 1.0 / w
+    """Divide and viewport: snapped x, y; z; 1/w (raster/edges.py: window_coords)."""
+    n = len(pos)
+    xs, ys, zs, iws = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n), np.empty(n)
+    window_coords(np.ascontiguousarray(pos, dtype=np.float64), float(width), float(height), xs, ys, zs, iws)
+    return xs, ys, zs, iws
 
 
 def _concat(items):
     """Concatenate per-part (pos, attrs, faces) with vertex offsets."""
+    if len(items) == 1:
+        return items[0]
     offset, faces = 0, []
     for pos, _, f in items:
         faces.append(f + offset)
@@ -214,15 +214,24 @@ def _lines(parts, scene, stats, depth=None):
     return color
 
 
+def _background_rgb(scene) -> np.ndarray:
+    return np.clip(np.asarray(scene.render.background, np.float32), 0.0, 1.0)   # glClearColor clamps
+
+
 def _background(scene) -> np.ndarray:
-    """A frame cleared to the background (glClearColor clamps to 0..1)."""
+    """A frame cleared to the background."""
     r = scene.render
     frame = np.empty((r.height, r.width, 3), np.float32)
-    frame[:] = np.clip(r.background, 0.0, 1.0)
+    framebuffer.fill_color(frame, _background_rgb(scene))
     return frame
 
 
-def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None):
+def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, clear_attrs=0.0, image_rows=True):
+    """Clip, set up and rasterize the items into this thread's scratch depth and id buffers.
+
+    The buffers come back in image rows (row 0 at the top), or window rows;
+    attr_buf is the given one, or scratch too.
+    """
     r = scene.render
     pos, attrs, faces = _concat(items)
     stats.triangles += len(faces)
@@ -231,28 +240,35 @@ def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None)
     xs, ys, zs, iws = _window(pos, tris, r.width, r.height)
     t = stats.add("geometry", t)
     stats.clipped_triangles += len(tris)
+    shape = (r.height, r.width)
+    if attr_buf is None:
+        attr_buf = framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32)
     depth, attr_buf, id_buf, fragments = rasterize(
         xs, ys, zs, iws, attrs, tris, src.astype(np.int32), width=r.width, height=r.height,
-        perspective=perspective, offset_factor=offset_factor, attr_buf=attr_buf)
+        perspective=perspective, offset_factor=offset_factor, attr_buf=attr_buf,
+        depth=framebuffer.scratch("depth", shape, np.float32), id_buf=framebuffer.scratch("ids", shape, np.int32),
+        clear=True, clear_attrs=clear_attrs, image_rows=image_rows)
     stats.add("raster", t)
     stats.fragments += fragments
     return depth, attr_buf, id_buf
 
 
-def _shade_phong(parts, frame, attr_buf, id_buf, stats):
-    color = _background(frame.scene)
+def _shade_phong(parts, frame, attr_buf, id_buf, color, stats):
     t = time.perf_counter()
     materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
     face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
     call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
                  np.vstack([p.face_normals for p in parts]), materials, frame.lights, frame.ambient,
-                 frame.features, color)
+                 frame.features, _background_rgb(frame.scene), color)
     stats.add("shade", t)
     return color
 
 
-def _lit_or_unlit(mode, parts, scene, view, features, stats):
-    """The filled modes: returns the frame in window order (row 0 at the bottom)."""
+def _lit_or_unlit(mode, parts, scene, view, features, stats, color):
+    """The filled modes, drawn into color (image rows); or, with effects, a new frame in window rows.
+
+    Returns (frame, image_rows).
+    """
     r = scene.render
     t = time.perf_counter()
     frame = _Frame(scene, view, features)
@@ -261,55 +277,60 @@ def _lit_or_unlit(mode, parts, scene, view, features, stats):
 
         if wants_effects(mode, frame.features):
             stats.add("shade", t)
-            return render_effects(mode, parts, scene, frame, stats)
+            return render_effects(mode, parts, scene, frame, stats), False
         frame.features &= ~plan.EFFECTS   # none this mode draws: the plain kernels, as without them
     perspective = r.interpolation == "perspective"
     if mode == "gouraud":   # the attribute buffer is the frame: interpolated colors over the background
         items = [_gouraud(p, frame) for p in parts]
         stats.add("shade", t)
-        _, color, _ = _fill(items, scene, stats, perspective=perspective, attr_buf=_background(scene))
-        return color
+        _fill(items, scene, stats, perspective=perspective, attr_buf=color, clear_attrs=_background_rgb(scene))
+        return color, True
     if mode == "phong":
         items = [(p.clip, _phong_attributes(p), p.faces) for p in parts]
         stats.add("shade", t)
-        _, attr_buf, id_buf = _fill(items, scene, stats, perspective=perspective)
-        return _shade_phong(parts, frame, attr_buf, id_buf, stats)
+        _, attr_buf, id_buf = _fill(items, scene, stats, perspective=perspective, clear_attrs=None)
+        return _shade_phong(parts, frame, attr_buf, id_buf, color, stats), True
     colors = [_flat_colors(p, frame) if mode == "flat" else _unlit_colors(p) for p in parts]
     face_colors = np.vstack(colors) if colors else np.zeros((0, 3))
     items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
     t = stats.add("shade", t)
     _, _, id_buf = _fill(items, scene, stats, perspective=perspective)
     t = time.perf_counter()
-    color = _background(scene)
-    paint_faces(id_buf, np.ascontiguousarray(face_colors, dtype=np.float32), color)
+    paint_faces(id_buf, np.ascontiguousarray(face_colors, dtype=np.float32), _background_rgb(scene), color)
     stats.add("shade", t)
-    return color
+    return color, True
 
 
-def render_frame(scene, stats: RenderStats | None = None, features: int | None = None) -> np.ndarray:
+def render_frame(scene, stats: RenderStats | None = None, features: int | None = None,
+                 out: np.ndarray | None = None) -> np.ndarray:
     """Render a loaded scene; returns (height, width, 3) float32, row 0 at the top.
 
     features: the lighting kernels' variant; None is the scene's own plan
-    (shading/plan.py), plan.ALL_FEATURES the general path.
+    (shading/plan.py), plan.ALL_FEATURES the general path. out: an array
+    to draw the frame into (and return), instead of a new one.
     """
     stats = stats if stats is not None else RenderStats()
     r = scene.render
+    target = framebuffer.color_target(r.height, r.width, out)
     t = time.perf_counter()
     view, proj = transform.camera_matrices(scene.camera, r.width, r.height)
     parts = [_object_part(o, i, scene, view, proj) for i, o in enumerate(scene.objects)]
     t = stats.add("geometry", t)
     mode = r.shading
+    image_rows = False
     if mode == "wireframe":
         color = _lines(parts, scene, stats)
     elif mode == "hidden-line":
         empty = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
-        depth, _, _ = _fill(empty, scene, stats, perspective=False, offset_factor=1.0)
+        depth, _, _ = _fill(empty, scene, stats, perspective=False, offset_factor=1.0, image_rows=False)
         t = time.perf_counter()
         color = _lines(parts, scene, stats, depth)
         stats.add("raster", t)
     else:
-        color = _lit_or_unlit(mode, parts, scene, view, features, stats)
-    return np.ascontiguousarray(color[::-1])
+        color, image_rows = _lit_or_unlit(mode, parts, scene, view, features, stats, target)
+    if not image_rows:
+        framebuffer.flip_rows(color, target)
+    return target
 
 
 def with_overrides(scene, *, shading=None, specular=None, size=None):
@@ -325,11 +346,13 @@ def with_overrides(scene, *, shading=None, specular=None, size=None):
 
 
 def render(scene, *, shading=None, specular=None, size=None, stats: RenderStats | None = None,
-           features: int | None = None) -> np.ndarray:
+           features: int | None = None, out: np.ndarray | None = None) -> np.ndarray:
     """Render a scene (from :func:`scanshade.load_scene`) to a (height, width, 3) float32 array.
 
     ``shading``, ``specular`` and ``size=(width, height)`` override the
     scene's [render] keys. Pass a :class:`RenderStats` to learn where the
-    time went.
+    time went, and ``out`` (a C-contiguous float32 array of the frame's
+    shape) to draw into it and save allocating a frame: a loop over frames
+    then reuses one buffer, as an OpenGL framebuffer is.
     """
-    return render_frame(with_overrides(scene, shading=shading, specular=specular, size=size), stats, features)
+    return render_frame(with_overrides(scene, shading=shading, specular=specular, size=size), stats, features, out)

@@ -283,8 +283,11 @@ def render(scene):
     return scanshade.render(scene, features=general_features(scene))
 
 
+FEATURES_ARG = {"light_vertices": 6, "shade_pixels": 8}   # where each kernel takes its feature bits
+
+
 def call_lighting(kernel, *args):
-    """A lighting kernel called with its feature bits (the argument before `out`) as a compile-time constant.
+    """A lighting kernel called with its feature bits as a compile-time constant.
 
     Through the pipeline's own entry (shading/variants.py) when it is there,
     which looks the specialized variant up once instead of letting Numba
@@ -294,4 +297,4 @@ def call_lighting(kernel, *args):
         from scanshade.shading.variants import call_variant
     except ImportError:
         return kernel(*args)
-    return call_variant(kernel, len(args) - 2, *args)
+    return call_variant(kernel, FEATURES_ARG[kernel.__name__], *args)

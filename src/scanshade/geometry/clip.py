@@ -190,6 +190,16 @@ def _write(planes, pos, attr, tris, kind, tri_start, new_start, n_vertices,
                 out_src[o + i] = t
 
 
+@njit(cache=True, parallel=True)
+def _count_outside(planes, pos):
+    """How many vertices lie outside some plane (or are no point)."""
+    outside = 0
+    for v in prange(pos.shape[0]):
+        if _outcodes(planes, pos, v) != 0:
+            outside += 1
+    return outside
+
+
 def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: int, height: int):
     """Clip triangles in homogeneous space.
 
@@ -206,6 +216,8 @@ def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: i
     attr = attr.reshape(pos.shape[0], -1) if len(pos) else attr.reshape(0, attr.shape[-1] if attr.ndim == 2 else 0)
     tris = np.ascontiguousarray(tris, dtype=np.int64).reshape(-1, 3)
     n = tris.shape[0]
+    if _count_outside(planes, pos) == 0:   # all in view, the usual case: every triangle kept whole
+        return pos, attr, tris, np.arange(n)
     kind = np.zeros(n, np.int64)
     n_tris = np.zeros(n, np.int64)
     n_new = np.zeros(n, np.int64)
@@ -218,6 +230,8 @@ def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: i
     new_attr = np.empty((new_start[-1], attr.shape[1]))
     _write(planes, pos, attr, tris, kind, tri_start, new_start, pos.shape[0],
            out_tris, out_src, new_pos, new_attr)
+    if not len(new_pos):
+        return pos, attr, out_tris, out_src
     return np.vstack((pos, new_pos)), np.vstack((attr, new_attr)), out_tris, out_src
 
 

@@ -29,8 +29,10 @@ triangle, with which raster/scanline.py anchors each row's values.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 SUBPIXEL_BITS = 8
 SUBPIXEL = 1 << SUBPIXEL_BITS      # 256: the snapping grid, 1/256 px
@@ -40,6 +42,28 @@ HALF = SUBPIXEL // 2
 def snap(window_xy: np.ndarray) -> np.ndarray:
     """Window coordinates (float) -> int64 in 1/256 px, rounded to nearest."""
     return np.floor(window_xy * SUBPIXEL + 0.5).astype(np.int64)
+
+
+@njit(cache=True, parallel=True)
+def window_coords(pos, width, height, xs, ys, zs, iws):
+    """Clip coordinates (V, 4) -> snapped window x, y, window depth z and 1/w, per vertex.
+
+    The arithmetic of `snap` on the viewport transform, per vertex. A
+    vertex no clipped triangle uses may have w <= 0 or lie far outside
+    the guard band: it gets zeros, never an overflowing conversion.
+    """
+    limit = 2.0 ** 40
+    for v in prange(pos.shape[0]):
+        w = pos[v, 3]
+        x = (pos[v, 0] / w + 1.0) * (width / 2.0)
+        y = (pos[v, 1] / w + 1.0) * (height / 2.0)
+        if w > 0.0 and abs(x) < limit and abs(y) < limit:
+            xs[v] = np.int64(math.floor(x * SUBPIXEL + 0.5))
+            ys[v] = np.int64(math.floor(y * SUBPIXEL + 0.5))
+            zs[v] = (pos[v, 2] / w + 1.0) * 0.5
+            iws[v] = 1.0 / w
+        else:
+            xs[v], ys[v], zs[v], iws[v] = 0, 0, 0.0, 0.0
 
 
 @njit(cache=True, inline="always")
@@ -54,7 +78,7 @@ def first_row(y_fixed):
     return ceil_div(y_fixed - HALF, SUBPIXEL)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def edge_start(xa, ya, xb, yb, row):
     """DDA state of edge a->b (ya < yb) at scanline `row`: (q, e, step_q, step_r, d)."""
     dx = xb - xa
@@ -77,7 +101,7 @@ def edge_step(q, e, step_q, step_r, d):
     return q + step_q, e - step_r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sort_by_y(xs, ys, tri):
     """The triangle's vertex indices ordered by y (ties by x): vMin, vMid, vMax."""
     a, b, c = tri[0], tri[1], tri[2]
@@ -90,7 +114,7 @@ def sort_by_y(xs, ys, tri):
     return a, b, c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def row_range(ys, tri):
     """Rows [first, end) whose centers the triangle spans, unclamped."""
     y_min = min(ys[tri[0]], ys[tri[1]], ys[tri[2]])

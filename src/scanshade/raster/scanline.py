@@ -60,33 +60,56 @@ from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_
 BAND = 16
 _Z, _IW, _A = 0, 1, 2   # channel layout of the stepped quantities: depth, 1/w, attributes...
 _POLYGON_OFFSET_UNITS = 2.0 ** -24
+_BIN_CHUNK = 4096   # triangles binned per parallel task: a fixed size, so the lists never depend on threads
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _band_range(ys, tri, height):
+    """Bands [first, end) whose rows the triangle's row range meets on screen (empty when none)."""
+    r0, r1 = row_range(ys, tri)
+    r0, r1 = max(r0, 0), min(r1, height)
+    if r0 >= r1:
+        return 0, 0
+    return r0 // BAND, (r1 - 1) // BAND + 1
+
+
+@njit(cache=True, parallel=True)
 def bin_triangles(ys, tris, height):
-    """Triangles per band, as CSR (band_start, band_tris), in submission order."""
+    """Triangles per band, as CSR (band_start, band_tris), in submission order.
+
+    Chunks of _BIN_CHUNK triangles count and then write their entries in
+    parallel; a chunk's entries for a band go after those of every earlier
+    chunk, so each band's list is in submission order for any thread count.
+    """
     n_bands = (height + BAND - 1) // BAND
-    counts = np.zeros(n_bands + 1, np.int64)
-    for t in range(tris.shape[0]):
-        r0, r1 = row_range(ys, tris[t])
-        r0, r1 = max(r0, 0), min(r1, height)
-        if r0 < r1:
-            for b in range(r0 // BAND, (r1 - 1) // BAND + 1):
-                counts[b + 1] += 1
-    band_start = np.cumsum(counts)
-    fill = band_start[:-1].copy()
-    band_tris = np.empty(band_start[-1], np.int64)
-    for t in range(tris.shape[0]):
-        r0, r1 = row_range(ys, tris[t])
-        r0, r1 = max(r0, 0), min(r1, height)
-        if r0 < r1:
-            for b in range(r0 // BAND, (r1 - 1) // BAND + 1):
-                band_tris[fill[b]] = t
-                fill[b] += 1
+    n_tris = tris.shape[0]
+    n_chunks = (n_tris + _BIN_CHUNK - 1) // _BIN_CHUNK
+    counts = np.zeros((n_chunks, n_bands), np.int64)
+    for c in prange(n_chunks):
+        for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
+            b0, b1 = _band_range(ys, tris[t], height)
+            for b in range(b0, b1):
+                counts[c, b] += 1
+    band_start = np.zeros(n_bands + 1, np.int64)
+    total = 0
+    for b in range(n_bands):   # counts becomes each chunk's first slot in each band
+        band_start[b] = total
+        for c in range(n_chunks):
+            k = counts[c, b]
+            counts[c, b] = total
+            total += k
+    band_start[n_bands] = total
+    band_tris = np.empty(total, np.int64)
+    for c in prange(n_chunks):
+        for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
+            b0, b1 = _band_range(ys, tris[t], height)
+            for b in range(b0, b1):
+                band_tris[counts[c, b]] = t
+                counts[c, b] += 1
     return band_start, band_tris
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _plane(xs, ys, v0, v1, v2, vals, gx, gy):
     """Gradients of every channel over the snapped triangle; False when it has no area."""
     e1x, e1y = xs[v1] - xs[v0], ys[v1] - ys[v0]
@@ -104,7 +127,7 @@ def _plane(xs, ys, v0, v1, v2, vals, gx, gy):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _load_channels(zs, iws, attrs, verts, perspective, vals, lo, hi):
     """Per-vertex channel values: z, 1/w, then attributes (times 1/w in perspective).
 
@@ -145,10 +168,10 @@ def _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, row):
         row[c] = l0 * vals[0, c] + l1 * vals[1, c] + l2 * vals[2, c]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
           depth, attr_buf, id_buf):
-    """Pixels [x_begin, x_end) of row y; `row` holds the channels at pixel x_first.
+    """Pixels [x_begin, x_end) of buffer row y; `row` holds the channels at pixel x_first.
 
     Every channel is clamped to its range over the vertices (lo, hi): a
     center inside the triangle is a convex combination of them, so the
@@ -170,24 +193,25 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tr
     return written
 
 
-@njit(cache=True)
-def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
+@njit(cache=True, inline="always")
+def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
               vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf):
-    """Rasterize the rows of triangle t that lie in [band_y0, band_y1)."""
-    width = depth.shape[1]
+    """Rasterize the rows of triangle t that lie in [band_y0, band_y1).
+
+    Window row y goes to buffer row y, or height - 1 - y with `flip`
+    (image order, row 0 at the top).
+    """
+    height, width = depth.shape[0], depth.shape[1]
     v0, v1, v2 = sort_by_y(xs, ys, tris[t])
     r_begin = max(first_row(ys[v0]), band_y0)
     r_end = min(first_row(ys[v2]), band_y1)
     if r_begin >= r_end:
         return 0
-    verts = (v0, v1, v2)
-    _load_channels(zs, iws, attrs, verts, perspective, vals, lo, hi)
-    if not _plane(xs, ys, v0, v1, v2, vals, gx, gy):
-        return 0
-    z_offset = 0.0
-    if offset_factor != 0.0:
-        z_offset = offset_factor * (max(abs(gx[_Z]), abs(gy[_Z])) + _POLYGON_OFFSET_UNITS)
     det = (xs[v1] - xs[v0]) * (ys[v2] - ys[v0]) - (xs[v2] - xs[v0]) * (ys[v1] - ys[v0])
+    if det == 0:
+        return 0
+    ready = False   # channels set up at the first pixel: most small triangles have none
+    z_offset = 0.0
     # The mid vertex right of eMaj (pointing up) puts eMaj on the left.
     major_left = det > 0
     r_mid = first_row(ys[v1])
@@ -206,9 +230,17 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
         q_mnr, e_mnr = mnr[0], mnr[1]
         while y < stop:
             ql, qr = (q_maj, q_mnr) if major_left else (q_mnr, q_maj)
-            if ql < qr:
+            x_begin, x_end = max(ql, 0), min(qr, width)
+            if x_begin < x_end:
+                if not ready:
+                    _load_channels(zs, iws, attrs, (v0, v1, v2), perspective, vals, lo, hi)
+                    _plane(xs, ys, v0, v1, v2, vals, gx, gy)
+                    if offset_factor != 0.0:
+                        z_offset = offset_factor * (max(abs(gx[_Z]), abs(gy[_Z])) + _POLYGON_OFFSET_UNITS)
+                    ready = True
                 _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
-                written += _span(y, ql, max(ql, 0), min(qr, width), row, gx, z_offset, perspective,
+                written += _span(height - 1 - y if flip else y, ql, x_begin, x_end, row, gx,
+                                 z_offset, perspective,
                                  lo, hi, ids[t], depth, attr_buf, id_buf)
             q_maj, e_maj = edge_step(q_maj, e_maj, maj[2], maj[3], maj[4])
             q_mnr, e_mnr = edge_step(q_mnr, e_mnr, mnr[2], mnr[3], mnr[4])
@@ -216,10 +248,29 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
     return written
 
 
+@njit(cache=True, inline="always")
+def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf):
+    """A band's rows cleared by the thread that draws them (first touch of fresh memory, in cache)."""
+    height, width = depth.shape[0], depth.shape[1]
+    for y in range(y0, y1):
+        r = height - 1 - y if flip else y
+        for x in range(width):
+            if clear_depth:
+                depth[r, x] = 1.0
+            if clear_ids:
+                id_buf[r, x] = -1
+            for c in range(attr_clear.shape[0]):
+                attr_buf[r, x, c] = attr_clear[c]
+
+
 @njit(cache=True, parallel=True)
-def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
-                 band_start, band_tris, depth, attr_buf, id_buf):
-    """Every band in parallel; returns the number of fragments that passed the depth test."""
+def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
+                 band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf):
+    """Every band in parallel; returns the number of fragments that passed the depth test.
+
+    A band first clears its rows of the buffers asked for: depth to 1,
+    ids to -1, attributes to attr_clear (an empty attr_clear leaves them).
+    """
     height = depth.shape[0]
     n_bands = band_start.shape[0] - 1
     n_chan = attrs.shape[1] + _A
@@ -233,36 +284,45 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
         hi = np.empty(n_chan)
         y0 = b * BAND
         y1 = min(y0 + BAND, height)
+        _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf)
         for j in range(band_start[b], band_start[b + 1]):
             t = band_tris[j]
             written[b] += _triangle(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
-                                    perspective, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
+                                    perspective, flip, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
     return written.sum()
 
 
 def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=True,
-              offset_factor=0.0, depth=None, attr_buf=None, id_buf=None):
-    """Fill triangles into depth, attribute and id buffers (window rows: y = 0 at the bottom).
+              offset_factor=0.0, depth=None, attr_buf=None, id_buf=None, clear=False, clear_attrs=0.0,
+              image_rows=False):
+    """Fill triangles into depth, attribute and id buffers.
 
     xs, ys: (V,) int64 snapped window coordinates (raster/edges.py: snap);
     zs: (V,) window depth; iws: (V,) 1/w; attrs: (V, K) attributes to
     interpolate; tris: (T, 3) vertex indices; ids: (T,) int32 written to
     the id buffer where a triangle wins the depth test. Buffers may be
-    passed in to draw over what is there; missing ones start cleared.
+    passed in to draw over what is there; missing ones, and with `clear`
+    the passed ones too (reused memory), start cleared: depth 1, id -1,
+    attributes `clear_attrs` (a value, one per channel, or None to leave
+    them unset where no triangle wins), each band by the thread that draws it. Buffer rows are window rows (y = 0 at the bottom),
+    or image rows (row 0 at the top) with `image_rows`.
     Returns (depth, attr_buf, id_buf, fragments).
     """
     attrs = np.ascontiguousarray(attrs, dtype=np.float64)
     # reshape(0, -1) is ambiguous to NumPy: with no vertices keep the channel count given.
     attrs = attrs.reshape(len(xs), -1) if len(xs) else attrs.reshape(0, attrs.shape[-1] if attrs.ndim == 2 else 0)
-    if depth is None:
-        depth = np.ones((height, width), np.float32)
-    if attr_buf is None:
-        attr_buf = np.zeros((height, width, attrs.shape[1]), np.float32)
-    if id_buf is None:
-        id_buf = np.full((height, width), -1, np.int32)
+    k_attr = attrs.shape[1]
+    attr_clear = np.zeros(0, np.float32)
+    if (attr_buf is None or clear) and clear_attrs is not None:
+        attr_clear = np.broadcast_to(np.asarray(clear_attrs, np.float32), (k_attr,)).copy()
+    attr_buf = np.empty((height, width, k_attr), np.float32) if attr_buf is None else attr_buf
+    clear_depth, clear_ids = depth is None or clear, id_buf is None or clear
+    depth = np.empty((height, width), np.float32) if depth is None else depth
+    id_buf = np.empty((height, width), np.int32) if id_buf is None else id_buf
     tris = np.ascontiguousarray(tris, dtype=np.int64).reshape(-1, 3)
     band_start, band_tris = bin_triangles(ys, tris, height)
     fragments = raster_bands(xs, ys, np.asarray(zs, np.float64), np.asarray(iws, np.float64), attrs,
                              tris, np.asarray(ids, np.int32), float(offset_factor), bool(perspective),
-                             band_start, band_tris, depth, attr_buf, id_buf)
+                             bool(image_rows), band_start, band_tris, clear_depth, clear_ids, attr_clear,
+                             depth, attr_buf, id_buf)
     return depth, attr_buf, id_buf, int(fragments)

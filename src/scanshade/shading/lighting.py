@@ -229,11 +229,11 @@ def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambien
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
-                 global_ambient, features, out):
+                 global_ambient, features, background, out):
     """Phong shading: light every covered pixel from its interpolated normal and position.
 
     attr_buf[y, x] holds (n, p) or (n, p, vertex color); the normal is
-    renormalized here. A normal that interpolation cancelled (length 0)
+    renormalized here. Pixels no face covers get the background color. A normal that interpolation cancelled (length 0)
     falls back to the face's own normal. Back faces (face_back) are lit with
     their material and the normal negated, as two-sided lighting says.
     """
@@ -243,6 +243,7 @@ def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materi
         for x in range(id_buf.shape[1]):
             f = id_buf[y, x]
             if f < 0:
+                out[y, x, 0], out[y, x, 1], out[y, x, 2] = background[0], background[1], background[2]
                 continue
             nx, ny, nz = pixel_normal(attr_buf[y, x, 0], attr_buf[y, x, 1], attr_buf[y, x, 2],
                                       f, face_normal, face_back)
