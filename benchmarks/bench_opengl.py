@@ -1,17 +1,24 @@
 """scanshade against Mesa's software OpenGL, side by side in one run.
 
-    python benchmarks/bench_opengl.py [--frames 50] [--json results.json]
+    python benchmarks/bench_opengl.py [--frames 50] [--rounds 3] [--goal] [--json results.json]
 
 For each case (a scene at a size) it times, as the median of --frames
 frames after a warm-up:
-- scanshade gouraud and phong, in this process (kernels compiled and
-  cached before timing; the frame includes geometry, raster and shading);
+- scanshade gouraud and phong, in a process of its own (kernels compiled
+  and cached before timing; the frame includes geometry, raster and
+  shading, and ends in a float32 RGB image; like OpenGL's framebuffer, one
+  output array is drawn into frame after frame, render(..., out=));
 - Mesa's llvmpipe with 1 and 2 threads (LP_NUM_THREADS) and softpipe
   (GALLIUM_DRIVER=softpipe), each in a process of its own, drawing the
   same mesh arrays from vertex buffer objects with fixed-function lighting
   (GL_SMOOTH, the equivalent of gouraud): glClear, one glDrawElements per
   object, glFinish.
-It prints a Markdown table with the ratios scanshade / llvmpipe (2 threads).
+Every configuration runs once per round, the rounds one after another, and
+each time reported is the median over the rounds: a burst of load on a
+shared machine then moves one round, not the table. --goal runs only the
+three cases the speed goals name (teapot at 640x480 and 1920x1080, the
+200k-triangle sphere). It prints a Markdown table with the ratios
+scanshade / llvmpipe (2 threads).
 Needs libosmesa6 and libglu1-mesa (Debian) and PyOpenGL (the `reference` extra).
 """
 
@@ -42,6 +49,7 @@ SPHERE_200K = {
 SCENES = ("teapot", "diffuse_spheres", "specular_grid", "two_lights", "desk_lamp")
 CASES = [(name, size) for name in SCENES for size in ((640, 480), (1920, 1080))]
 CASES.append(("sphere 200k, 2 lights", (1920, 1080)))
+GOAL_CASES = [("teapot", (640, 480)), ("teapot", (1920, 1080)), ("sphere 200k, 2 lights", (1920, 1080))]
 
 
 def load_case(name):
@@ -73,22 +81,23 @@ def median_ms(draw, frames):
     return float(np.median(times) * 1e3)
 
 
-def time_scanshade(frames):
+def time_scanshade(frames, cases):
     import dataclasses
 
     import scanshade
 
     out = {}
-    for name, size in CASES:
+    for name, size in cases:
         scene = load_case(name)
+        image = np.empty((size[1], size[0], 3), np.float32)
         for mode in ("gouraud", "phong"):
             s = dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading=mode,
                                                                         width=size[0], height=size[1]))
-            out[f"{name} {size[0]}x{size[1]} {mode}"] = median_ms(lambda: scanshade.render(s), frames)
+            out[f"{name} {size[0]}x{size[1]} {mode}"] = median_ms(lambda: scanshade.render(s, out=image), frames)
     return out
 
 
-def time_mesa(frames):
+def time_mesa(frames, cases):
     """Runs in a worker process whose environment chose the Mesa driver and threads."""
     import gl_reference as ref
 
@@ -97,7 +106,7 @@ def time_mesa(frames):
         raise SystemExit(f"OpenGL reference unavailable: {problem}")
     GL, GLU, osmesa = ref._gl
     out = {}
-    for name, size in CASES:
+    for name, size in cases:
         scene = load_case(name)
         out[f"{name} {size[0]}x{size[1]} gouraud"] = median_ms(_mesa_frame(GL, GLU, osmesa, scene, size), frames)
     return out
@@ -166,20 +175,36 @@ def _mesa_frame(GL, GLU, osmesa, scene, size):
     return frame
 
 
-MESA_CONFIGS = {
-    "llvmpipe 1 thread": {"LP_NUM_THREADS": "1"},
-    "llvmpipe 2 threads": {"LP_NUM_THREADS": "2"},
-    "softpipe": {"GALLIUM_DRIVER": "softpipe"},
+CONFIGS = {
+    "scanshade": {},
+    "llvmpipe 1 thread": {"PYOPENGL_PLATFORM": "osmesa", "LP_NUM_THREADS": "1"},
+    "llvmpipe 2 threads": {"PYOPENGL_PLATFORM": "osmesa", "LP_NUM_THREADS": "2"},
+    "softpipe": {"PYOPENGL_PLATFORM": "osmesa", "GALLIUM_DRIVER": "softpipe"},
 }
-
-
-def run_worker(config, frames):
-    env = dict(os.environ, PYOPENGL_PLATFORM="osmesa", **MESA_CONFIGS[config])
-    out = subprocess.run([sys.executable, __file__, "--worker", "--frames", str(frames)], env=env,
-                         capture_output=True, text=True)
+MESA_CONFIGS = [c for c in CONFIGS if c != "scanshade"]
+def run_worker(config, frames, goal):
+    env = dict(os.environ, **CONFIGS[config])
+    command = [sys.executable, __file__, "--worker", config, "--frames", str(frames)] + (["--goal"] if goal else [])
+    out = subprocess.run(command, env=env, capture_output=True, text=True)
     if out.returncode != 0:
         return {"error": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "failed"}
     return json.loads(out.stdout)
+
+
+def run_rounds(frames, rounds, goal):
+    """Every configuration once per round; per case, the median over the rounds."""
+    runs = {config: [] for config in CONFIGS}
+    for _ in range(rounds):
+        for config in CONFIGS:
+            runs[config].append(run_worker(config, frames, goal))
+    results = {}
+    for config, found in runs.items():
+        good = [r for r in found if "error" not in r]
+        if not good:
+            results[config] = found[0]
+            continue
+        results[config] = {key: float(np.median([r[key] for r in good])) for key in good[0]}
+    return results
 
 
 def machine():
@@ -197,11 +222,11 @@ def machine():
             f"numpy {np.__version__}, NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}")
 
 
-def table(results):
+def table(results, cases):
     mesa_ref = results.get("llvmpipe 2 threads", {})
     rows = ["| case | scanshade gouraud | scanshade phong | llvmpipe 1 thr | llvmpipe 2 thr | softpipe "
             "| gouraud / llvmpipe 2 | phong / llvmpipe 2 gouraud |", "|---" * 8 + "|"]
-    for name, size in CASES:
+    for name, size in cases:
         key = f"{name} {size[0]}x{size[1]}"
         g, p = results["scanshade"][f"{key} gouraud"], results["scanshade"][f"{key} phong"]
         mesa = [results.get(c, {}).get(f"{key} gouraud") for c in MESA_CONFIGS]
@@ -216,17 +241,20 @@ def table(results):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=50)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--goal", action="store_true", help="only the three cases of the speed goals")
     parser.add_argument("--json", type=Path)
-    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--worker", choices=list(CONFIGS), help=argparse.SUPPRESS)
     args = parser.parse_args()
+    cases = GOAL_CASES if args.goal else CASES
     if args.worker:
-        print(json.dumps(time_mesa(args.frames)))
+        timer = time_scanshade if args.worker == "scanshade" else time_mesa
+        print(json.dumps(timer(args.frames, cases)))
         return
-    results = {"machine": machine(), "frames": args.frames, "scanshade": time_scanshade(args.frames)}
-    for config in MESA_CONFIGS:
-        results[config] = run_worker(config, args.frames)
-    print(f"machine: {results['machine']}\nmedian of {args.frames} frames\n")
-    print(table(results))
+    results = {"machine": machine(), "frames": args.frames, "rounds": args.rounds}
+    results.update(run_rounds(args.frames, args.rounds, args.goal))
+    print(f"machine: {results['machine']}\nmedian of {args.frames} frames, median over {args.rounds} rounds\n")
+    print(table(results, cases))
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
 

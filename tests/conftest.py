@@ -50,3 +50,33 @@ def pytest_terminal_summary(terminalreporter):
     terminalreporter.write_line(
         f"numba: {_clock.count} compilations in {_clock.seconds:.1f} s; "
         f"lighting kernel variants used: {_lighting_variants()}")
+
+
+_variant_sources = {}
+
+
+def _variant_keys():
+    from scanshade.shading.variants import compiled_variants
+
+    kernels = []
+    for module, names in (("scanshade.shading.lighting", ("light_vertices", "shade_pixels")),
+                          ("scanshade.shading.terms", ("shade_fragments", "light_vertex_terms", "combine_terms"))):
+        if module in sys.modules:
+            kernels += [getattr(sys.modules[module], name) for name in names]
+    return {(k.__name__, v) for k in kernels for v in compiled_variants(k)}
+
+
+def pytest_runtest_teardown(item):
+    """With SCANSHADE_VARIANT_REPORT=1, remember which test first needed each lighting variant."""
+    import os
+
+    if os.environ.get("SCANSHADE_VARIANT_REPORT") != "1":
+        return
+    for key in _variant_keys() - _variant_sources.keys():
+        _variant_sources[key] = item.nodeid
+
+
+def pytest_unconfigure(config):
+    if _variant_sources:
+        for (kernel, value), nodeid in sorted(_variant_sources.items(), key=lambda kv: kv[1]):
+            print(f"variant {kernel} 0x{value:03x}: first needed by {nodeid}")

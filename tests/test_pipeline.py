@@ -258,3 +258,39 @@ def test_overrides_change_mode_and_size():
     img = scanshade.render(s, shading="unlit", size=(40, 30))
     assert img.shape == (30, 40, 3) and img.dtype == np.float32
     assert (img[..., 0] == 0.8).sum() > 100   # default material's diffuse
+
+
+@pytest.mark.parametrize("mode", ["unlit", "flat", "gouraud", "phong", "wireframe", "hidden-line"])
+def test_out_is_drawn_into_and_returned(mode):
+    s = sphere_scene(mode, background=[0.1, 0.2, 0.3])
+    nz, inside = analytic_nz()
+    out = np.full((64, 64, 3), np.nan, np.float32)     # stale content must not show through
+    img = scanshade.render(s, out=out)
+    assert img is out
+    assert np.isfinite(out).all()
+    corner = out[0, 0]
+    np.testing.assert_allclose(corner, [0.1, 0.2, 0.3], atol=1e-7)
+    if mode in ("gouraud", "phong"):
+        # the sphere's shading follows n_z; the polygon's rim lies inside the true outline
+        interior = inside & (nz > 0.5)
+        assert np.abs(out[interior, 0] - nz[interior]).max() < 0.08
+
+
+def test_out_of_the_wrong_shape_or_type_is_refused_by_name():
+    s = sphere_scene("gouraud")
+    for bad in (np.zeros((64, 64, 3)), np.zeros((32, 64, 3), np.float32), np.zeros((64, 64, 3), np.float32)[:, ::2]):
+        with pytest.raises(ValueError, match=r"out must be a writable C-contiguous float32 array of shape \(64, 64, 3\)"):
+            scanshade.render(s, out=bad)
+
+
+def test_frames_of_changing_size_do_not_see_each_others_buffers():
+    # Depth and id buffers are reused between frames of one size: a frame after one of
+    # another size, and the same frame again, must be exactly the first frame.
+    s = sphere_scene("phong")
+    first = scanshade.render(s)
+    small = scanshade.render(s, size=(16, 24))
+    again = scanshade.render(s)
+    np.testing.assert_array_equal(again, first)
+    assert small.shape == (24, 16, 3)
+    ortho_small = scanshade.render(sphere_scene("phong", width=16, height=24))
+    np.testing.assert_array_equal(small, ortho_small)

@@ -67,7 +67,7 @@ def _list_triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, persp
                    lo, hi, opaque_depth, write, cursor, frag_depth, frag_face, frag_attr):
     """raster/scanline.py's _triangle, listing fragments instead of testing and writing depth."""
     width = opaque_depth.shape[1]
-    v0, v1, v2 = sort_by_y(xs, ys, tris[t])
+    v0, v1, v2 = sort_by_y(xs, ys, tris[t, 0], tris[t, 1], tris[t, 2])
     r_begin = max(first_row(ys[v0]), band_y0)
     r_end = min(first_row(ys[v2]), band_y1)
     if r_begin >= r_end:

@@ -102,9 +102,13 @@ def edge_step(q, e, step_q, step_r, d):
 
 
 @njit(cache=True, inline="always")
-def sort_by_y(xs, ys, tri):
-    """The triangle's vertex indices ordered by y (ties by x): vMin, vMid, vMax."""
-    a, b, c = tri[0], tri[1], tri[2]
+def sort_by_y(xs, ys, a, b, c):
+    """Vertices a, b, c ordered by y (ties by x): vMin, vMid, vMax.
+
+    Indices come as numbers, not a row of the triangle array: a row view
+    would count references to the shared array on every triangle, an
+    atomic operation both threads contend for.
+    """
     if (ys[b], xs[b]) < (ys[a], xs[a]):
         a, b = b, a
     if (ys[c], xs[c]) < (ys[b], xs[b]):
@@ -115,8 +119,8 @@ def sort_by_y(xs, ys, tri):
 
 
 @njit(cache=True, inline="always")
-def row_range(ys, tri):
-    """Rows [first, end) whose centers the triangle spans, unclamped."""
-    y_min = min(ys[tri[0]], ys[tri[1]], ys[tri[2]])
-    y_max = max(ys[tri[0]], ys[tri[1]], ys[tri[2]])
+def row_range(ys, a, b, c):
+    """Rows [first, end) whose centers triangle (a, b, c) spans, unclamped."""
+    y_min = min(ys[a], ys[b], ys[c])
+    y_max = max(ys[a], ys[b], ys[c])
     return first_row(y_min), first_row(y_max)

@@ -47,7 +47,16 @@ wins against itself).
 Parallelism: bands are disjoint sets of rows and a fixed size independent
 of the thread count; each band walks its own list of triangles in
 submission order, so no two threads write one pixel and the image is
-bit-identical for any number of threads.
+bit-identical for any number of threads. Binning itself runs in chunks of
+a fixed number of triangles, each chunk's entries placed after those of
+every earlier chunk, so the lists do not depend on the threads either.
+
+Speed: every helper is inlined into the band loop. A call that passes an
+array counts references to it atomically, and with two threads drawing
+into one frame that count is contended for at every triangle and span.
+A triangle's channels and gradients are set up at its first pixel, not
+when its rows are found: most triangles of a dense mesh cover no pixel
+center at all, and their walk is only the exact integer edge steps.
 """
 
 from __future__ import annotations
@@ -64,9 +73,9 @@ _BIN_CHUNK = 4096   # triangles binned per parallel task: a fixed size, so the l
 
 
 @njit(cache=True, inline="always")
-def _band_range(ys, tri, height):
-    """Bands [first, end) whose rows the triangle's row range meets on screen (empty when none)."""
-    r0, r1 = row_range(ys, tri)
+def _band_range(ys, tris, t, height):
+    """Bands [first, end) whose rows triangle t's row range meets on screen (empty when none)."""
+    r0, r1 = row_range(ys, tris[t, 0], tris[t, 1], tris[t, 2])
     r0, r1 = max(r0, 0), min(r1, height)
     if r0 >= r1:
         return 0, 0
@@ -87,7 +96,7 @@ def bin_triangles(ys, tris, height):
     counts = np.zeros((n_chunks, n_bands), np.int64)
     for c in prange(n_chunks):
         for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
-            b0, b1 = _band_range(ys, tris[t], height)
+            b0, b1 = _band_range(ys, tris, t, height)
             for b in range(b0, b1):
                 counts[c, b] += 1
     band_start = np.zeros(n_bands + 1, np.int64)
@@ -102,7 +111,7 @@ def bin_triangles(ys, tris, height):
     band_tris = np.empty(total, np.int64)
     for c in prange(n_chunks):
         for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
-            b0, b1 = _band_range(ys, tris[t], height)
+            b0, b1 = _band_range(ys, tris, t, height)
             for b in range(b0, b1):
                 band_tris[counts[c, b]] = t
                 counts[c, b] += 1
@@ -194,6 +203,30 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tr
 
 
 @njit(cache=True, inline="always")
+def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
+    """_span for three attributes in perspective (a Gouraud color), every constant held in a register."""
+    z0, dz, zlo, zhi = row[_Z], gx[_Z], lo[_Z], hi[_Z]
+    w0, dw, wlo, whi = row[_IW], gx[_IW], lo[_IW], hi[_IW]
+    a0, a1, a2 = row[_A], row[_A + 1], row[_A + 2]
+    d0, d1, d2 = gx[_A], gx[_A + 1], gx[_A + 2]
+    lo0, lo1, lo2 = lo[_A], lo[_A + 1], lo[_A + 2]
+    hi0, hi1, hi2 = hi[_A], hi[_A + 1], hi[_A + 2]
+    written = 0
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
+        if z < depth[y, x]:
+            depth[y, x] = z
+            id_buf[y, x] = tri_id
+            scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
+            attr_buf[y, x, 0] = min(max((a0 + k * d0) * scale, lo0), hi0)
+            attr_buf[y, x, 1] = min(max((a1 + k * d1) * scale, lo1), hi1)
+            attr_buf[y, x, 2] = min(max((a2 + k * d2) * scale, lo2), hi2)
+            written += 1
+    return written
+
+
+@njit(cache=True, inline="always")
 def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
               vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf):
     """Rasterize the rows of triangle t that lie in [band_y0, band_y1).
@@ -202,7 +235,7 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
     (image order, row 0 at the top).
     """
     height, width = depth.shape[0], depth.shape[1]
-    v0, v1, v2 = sort_by_y(xs, ys, tris[t])
+    v0, v1, v2 = sort_by_y(xs, ys, tris[t, 0], tris[t, 1], tris[t, 2])
     r_begin = max(first_row(ys[v0]), band_y0)
     r_end = min(first_row(ys[v2]), band_y1)
     if r_begin >= r_end:
@@ -239,9 +272,12 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
                         z_offset = offset_factor * (max(abs(gx[_Z]), abs(gy[_Z])) + _POLYGON_OFFSET_UNITS)
                     ready = True
                 _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
-                written += _span(height - 1 - y if flip else y, ql, x_begin, x_end, row, gx,
-                                 z_offset, perspective,
-                                 lo, hi, ids[t], depth, attr_buf, id_buf)
+                yb = height - 1 - y if flip else y
+                if attrs.shape[1] == 3 and perspective:
+                    written += _span3(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], depth, attr_buf, id_buf)
+                else:
+                    written += _span(yb, ql, x_begin, x_end, row, gx, z_offset, perspective,
+                                     lo, hi, ids[t], depth, attr_buf, id_buf)
             q_maj, e_maj = edge_step(q_maj, e_maj, maj[2], maj[3], maj[4])
             q_mnr, e_mnr = edge_step(q_mnr, e_mnr, mnr[2], mnr[3], mnr[4])
             y += 1
@@ -251,16 +287,20 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
 @njit(cache=True, inline="always")
 def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf):
     """A band's rows cleared by the thread that draws them (first touch of fresh memory, in cache)."""
-    height, width = depth.shape[0], depth.shape[1]
+    height, k_attr = depth.shape[0], attr_clear.shape[0]
     for y in range(y0, y1):
         r = height - 1 - y if flip else y
-        for x in range(width):
-            if clear_depth:
-                depth[r, x] = 1.0
-            if clear_ids:
-                id_buf[r, x] = -1
-            for c in range(attr_clear.shape[0]):
-                attr_buf[r, x, c] = attr_clear[c]
+        if clear_depth:
+            depth[r, :] = 1.0
+        if clear_ids:
+            id_buf[r, :] = -1
+        if k_attr == 3:   # the color of gouraud: one vectorizable loop
+            attr_buf[r, :, 0] = attr_clear[0]
+            attr_buf[r, :, 1] = attr_clear[1]
+            attr_buf[r, :, 2] = attr_clear[2]
+        else:
+            for c in range(k_attr):
+                attr_buf[r, :, c] = attr_clear[c]
 
 
 @njit(cache=True, parallel=True)
