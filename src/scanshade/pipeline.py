@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scanshade.geometry import transform
+from scanshade.kernelargs import as_input
 from scanshade.geometry.clip import clip_segments, clip_triangles
 from scanshade.geometry.vertex import object_geometry
 from scanshade.raster import framebuffer
@@ -180,7 +181,7 @@ def _window(pos: np.ndarray, tris: np.ndarray, width: int, height: int):
     """Divide and viewport: snapped x, y; z; 1/w (raster/edges.py: window_coords)."""
     n = len(pos)
     xs, ys, zs, iws = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n), np.empty(n)
-    window_coords(np.ascontiguousarray(pos, dtype=np.float64), float(width), float(height), xs, ys, zs, iws)
+    window_coords(as_input(pos, np.float64), float(width), float(height), xs, ys, zs, iws)
     return xs, ys, zs, iws
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from scanshade.kernelargs import as_input
 from scanshade.raster.edges import SUBPIXEL, snap, window_coords
 from scanshade.raster.scanline import BAND, bin_triangles, rasterize
 
@@ -108,7 +109,7 @@ def test_window_coords_match_the_numpy_viewport_transform():
     pos[:, 3] = rng.uniform(0.2, 4.0, 500)
     xs, ys = np.empty(500, np.int64), np.empty(500, np.int64)
     zs, iws = np.empty(500), np.empty(500)
-    window_coords(pos, 640.0, 480.0, xs, ys, zs, iws)
+    window_coords(as_input(pos, np.float64), 640.0, 480.0, xs, ys, zs, iws)
     ndc = pos[:, :3] / pos[:, 3:]
     fixed = snap(np.column_stack(((ndc[:, 0] + 1.0) * 320.0, (ndc[:, 1] + 1.0) * 240.0)))
     np.testing.assert_array_equal(xs, fixed[:, 0])
@@ -124,6 +125,6 @@ def test_window_coords_give_zeros_for_vertices_no_triangle_can_use():
                     [np.nan, 0.0, 0.0, 1.0], [0.0, np.inf, 0.0, 1.0]])
     xs, ys = np.full(5, 9, np.int64), np.full(5, 9, np.int64)
     zs, iws = np.full(5, 9.0), np.full(5, 9.0)
-    window_coords(pos, 64.0, 64.0, xs, ys, zs, iws)
+    window_coords(as_input(pos, np.float64), 64.0, 64.0, xs, ys, zs, iws)
     assert xs.tolist() == [0] * 5 and ys.tolist() == [0] * 5
     assert zs.tolist() == [0.0] * 5 and iws.tolist() == [0.0] * 5

@@ -40,6 +40,7 @@ import numpy as np
 from scanshade.effects import blend, shadows, textures
 from scanshade.errors import SceneError
 from scanshade.geometry.clip import clip_triangles
+from scanshade.raster import framebuffer
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
@@ -315,8 +316,12 @@ def _opaque_pass(ctx, items, color, stats):
     batch = _batch(ctx, items)
     xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
     t = stats.add("geometry", t)
-    depth, attr_buf, id_buf, fragments = rasterize(xs, ys, zs, iws, attrs, tris, src, width=r.width,
-                                                   height=r.height, perspective=r.interpolation == "perspective")
+    shape = (r.height, r.width)
+    depth, attr_buf, id_buf, fragments = rasterize(
+        xs, ys, zs, iws, attrs, tris, src, width=r.width, height=r.height,
+        perspective=r.interpolation == "perspective", clear=True, clear_attrs=None,
+        depth=framebuffer.scratch("depth", shape, np.float32), id_buf=framebuffer.scratch("ids", shape, np.int32),
+        attr_buf=framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32))
     stats.fragments += fragments
     t = stats.add("raster", t)
     ids = id_buf.reshape(-1)

@@ -64,6 +64,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from scanshade.kernelargs import as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 
 BAND = 16
@@ -359,10 +360,11 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     clear_depth, clear_ids = depth is None or clear, id_buf is None or clear
     depth = np.empty((height, width), np.float32) if depth is None else depth
     id_buf = np.empty((height, width), np.int32) if id_buf is None else id_buf
-    tris = np.ascontiguousarray(tris, dtype=np.int64).reshape(-1, 3)
+    xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
+    tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     band_start, band_tris = bin_triangles(ys, tris, height)
-    fragments = raster_bands(xs, ys, np.asarray(zs, np.float64), np.asarray(iws, np.float64), attrs,
-                             tris, np.asarray(ids, np.int32), float(offset_factor), bool(perspective),
+    fragments = raster_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), as_input(attrs, np.float64),
+                             tris, as_input(ids, np.int32), float(offset_factor), bool(perspective),
                              bool(image_rows), band_start, band_tris, clear_depth, clear_ids, attr_clear,
                              depth, attr_buf, id_buf)
     return depth, attr_buf, id_buf, int(fragments)
