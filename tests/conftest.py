@@ -22,6 +22,7 @@ class _CompileClock(event.Listener):
         self.started = 0.0
         self.count = 0
         self.seconds = 0.0
+        self.per_kernel = {}   # name -> [compilations, seconds]
 
     def on_start(self, ev):
         if self.depth == 0:
@@ -31,8 +32,13 @@ class _CompileClock(event.Listener):
     def on_end(self, ev):
         self.depth -= 1
         if self.depth == 0:
+            spent = time.perf_counter() - self.started
             self.count += 1
-            self.seconds += time.perf_counter() - self.started
+            self.seconds += spent
+            name = getattr(ev.data.get("dispatcher"), "__qualname__", "?") if isinstance(ev.data, dict) else "?"
+            entry = self.per_kernel.setdefault(name, [0, 0.0])
+            entry[0] += 1
+            entry[1] += spent
 
 
 _clock = _CompileClock()
@@ -50,6 +56,10 @@ def pytest_terminal_summary(terminalreporter):
     terminalreporter.write_line(
         f"numba: {_clock.count} compilations in {_clock.seconds:.1f} s; "
         f"lighting kernel variants used: {_lighting_variants()}")
+    costly = sorted(_clock.per_kernel.items(), key=lambda kv: -kv[1][1])[:8]
+    if costly and _clock.seconds > 10.0:
+        terminalreporter.write_line("numba: most compile time: " + ", ".join(
+            f"{name} {n}x {seconds:.0f} s" for name, (n, seconds) in costly))
 
 
 _variant_sources = {}

@@ -287,21 +287,24 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
 
 @njit(cache=True, inline="always")
 def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf):
-    """A band's rows cleared by the thread that draws them (first touch of fresh memory, in cache)."""
-    height, k_attr = depth.shape[0], attr_clear.shape[0]
+    """A band's rows cleared by the thread that draws them (first touch of fresh memory, in cache).
+
+    Plain loops, not slice assignments: inside a parallel loop Numba may
+    hoist a slice's view out of the branch that guards it.
+    """
+    height, width, k_attr = depth.shape[0], depth.shape[1], attr_clear.shape[0]
     for y in range(y0, y1):
         r = height - 1 - y if flip else y
         if clear_depth:
-            depth[r, :] = 1.0
+            for x in range(width):
+                depth[r, x] = 1.0
         if clear_ids:
-            id_buf[r, :] = -1
-        if k_attr == 3:   # the color of gouraud: one vectorizable loop
-            attr_buf[r, :, 0] = attr_clear[0]
-            attr_buf[r, :, 1] = attr_clear[1]
-            attr_buf[r, :, 2] = attr_clear[2]
-        else:
-            for c in range(k_attr):
-                attr_buf[r, :, c] = attr_clear[c]
+            for x in range(width):
+                id_buf[r, x] = -1
+        if k_attr > 0:
+            for x in range(width):
+                for c in range(k_attr):
+                    attr_buf[r, x, c] = attr_clear[c]
 
 
 @njit(cache=True, parallel=True)
