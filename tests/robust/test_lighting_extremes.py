@@ -187,3 +187,17 @@ def test_back_faces_with_and_without_two_sided_lighting():
         assert (one == 0.0).all()
         # Two-sided: the back material with the normal negated, facing the light head on.
         np.testing.assert_allclose(two, np.broadcast_to([0.1, 0.9, 0.5], two.shape), atol=1e-6)
+
+
+@pytest.mark.parametrize("scale", [6.9e-225, 1e-160, 1.0, 1e160, 1e300])
+def test_directions_of_any_magnitude_pack_to_unit_vectors(scale):
+    # |v|^2 underflows below 1e-154 and overflows above 1e154: the direction must survive both.
+    light = Light(position=(0.0, 3.0 * scale, 4.0 * scale, 0.0), space="eye", spot_cutoff=30.0,
+                  spot_direction=(0.0, -3.0 * scale, -4.0 * scale))
+    row = pack_lights([light], np.eye(4))[0]
+    np.testing.assert_allclose(row[0:3], [0.0, 0.6, 0.8], rtol=1e-15)
+    np.testing.assert_allclose(row[13:16], [0.0, -0.6, -0.8], rtol=1e-15)
+    # lit head-on along that direction: the diffuse n.s = 1, inside the spot's cone
+    color = kernel([[0.0, 0.6, 0.8]], [[0.0, 0.0, 0.0]], Material(ambient=(0, 0, 0), diffuse=(0.5, 0.5, 0.5)),
+                   [light], global_ambient=(0.0, 0.0, 0.0))
+    np.testing.assert_allclose(color[0], [0.5, 0.5, 0.5], rtol=1e-12)

@@ -45,7 +45,8 @@ from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
 from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY
-from scanshade.shading.terms import combine_terms, light_vertex_terms, no_visibility, shade_fragments, term_layout
+from scanshade.shading.terms import (FRAGMENT_BLOCK, VERTEX_BLOCK, blocks, combine_terms, light_vertex_terms,
+                                    no_visibility, shade_fragments, term_layout)
 from scanshade.shading.variants import call_variant
 
 LIT = ("flat", "gouraud", "phong")
@@ -164,7 +165,7 @@ def _terms(ctx, normals, points, material, colors):
         call_variant(light_vertex_terms, 8, np.ascontiguousarray(normals, dtype=np.float64),
                      np.ascontiguousarray(points, dtype=np.float64), material,
                      np.ascontiguousarray(colors, dtype=np.float64), ctx.frame.lights, ctx.frame.ambient,
-                     ctx.shadow_slot, ctx.n_slots, ctx.features, out)
+                     ctx.shadow_slot, ctx.n_slots, ctx.features, out, work=blocks(len(normals), VERTEX_BLOCK))
     return out
 
 
@@ -280,7 +281,8 @@ def _shade(ctx, batch: _Batch, attrs, faces, pixels):
     if ctx.mode == "phong":
         call_variant(shade_fragments, 13, attrs, faces, batch.face["material"], batch.face["back"],
                      batch.face["normal"], batch.face["colored"], ctx.materials, max(ctx.layout.color_col, 0),
-                     ctx.frame.lights, ctx.frame.ambient, ctx.shadow_slot, vis, texel, ctx.features, color)
+                     ctx.frame.lights, ctx.frame.ambient, ctx.shadow_slot, vis, texel, ctx.features, color,
+                     work=blocks(n, FRAGMENT_BLOCK))
     elif ctx.mode in LIT:
         call_variant(combine_terms, 4, attrs, ctx.n_slots, vis, texel, ctx.features, color)
     else:

@@ -49,6 +49,15 @@ def pack_material(material) -> np.ndarray:
     return row
 
 
+def _unit(v: np.ndarray) -> np.ndarray:
+    """v / |v|, also where |v|^2 under- or overflows (measured in units of the largest component); 0 stays 0."""
+    big = np.max(np.abs(v))
+    if not big > 0.0 or not np.isfinite(big):
+        return v
+    scaled = v / big
+    return scaled / np.linalg.norm(scaled)
+
+
 def pack_lights(lights, view: np.ndarray) -> np.ndarray:
     """Lights in eye space (the contract's Spaces), one row each."""
     rows = np.zeros((len(lights), LIGHT_WIDTH))
@@ -59,13 +68,12 @@ def pack_lights(lights, view: np.ndarray) -> np.ndarray:
             pos = view @ pos
             direction = view[:3, :3] @ direction
         if pos[3] == 0.0:
-            pos[:3] /= np.linalg.norm(pos[:3])
+            pos[:3] = _unit(pos[:3])
         rows[i, L_POS:L_POS + 4] = pos
         rows[i, L_AMB:L_AMB + 3] = light.ambient
         rows[i, L_DIF:L_DIF + 3] = light.diffuse
         rows[i, L_SPE:L_SPE + 3] = light.specular
-        length = np.linalg.norm(direction)   # 0 only where no spot uses it (the loader's rule)
-        rows[i, L_DIR:L_DIR + 3] = direction / length if length > 0.0 else direction
+        rows[i, L_DIR:L_DIR + 3] = _unit(direction)   # 0 only where no spot uses it (the loader's rule)
         # cos(pi / 2) rounds to 6e-17 > 0, which would put the 90 degree cone's own edge
         # (-s.d = 0) outside it; the contract's -s.d >= cos(cutoff) keeps it in.
         rows[i, L_COS_CUTOFF] = 0.0 if light.spot_cutoff == 90.0 else math.cos(math.radians(light.spot_cutoff))

@@ -38,6 +38,16 @@ from scanshade.shading.plan import (ATTENUATION, LIGHT_AMBIENT, LOCAL_VIEWER,
 # Unclamped per-vertex terms are capped here, so that an infinite attenuation (a
 # vertex at a light with k_c = 0) interpolates as a large number, never as inf - inf.
 TERM_CAP = 1e30
+# Lanes (shading/variants.py): the two heaviest effect kernels are serial code run on every
+# thread at once, since each effect plan compiles them anew and a parallel=True kernel takes
+# two to three times as long to compile. The plain path keeps parallel=True: its launch is faster.
+VERTEX_BLOCK = 2048     # vertices per block of a lane
+FRAGMENT_BLOCK = 4096   # fragments per block of a lane
+
+
+def blocks(n: int, size: int) -> int:
+    """How many blocks of `size` cover n items: the `work` of a laned kernel call."""
+    return -(-n // size)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -136,61 +146,63 @@ def _cap(x):
     return min(max(x, 0.0), TERM_CAP)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def light_vertex_terms(normals, positions, mat, vertex_colors, lights, global_ambient, shadow_slot, n_slots,
-                       features, out):
+@njit(cache=True, nogil=True, error_model="numpy")
+def light_vertex_terms(lane, lanes, normals, positions, mat, vertex_colors, lights, global_ambient, shadow_slot,
+                       n_slots, features, out):
     """out[v] = the terms of vertex v in term_layout's order.
 
     The base holds the emission, the global ambient, every light that casts
     no shadow, and the ambient term of every light that does. With no
     shadow slot (n_slots = 0) the colors are clamped here, at the vertex,
     as OpenGL's Gouraud; otherwise everything stays unclamped (capped at
-    TERM_CAP) until combine_terms has added the visible terms.
+    TERM_CAP) until combine_terms has added the visible terms. This lane
+    takes every lanes-th block of VERTEX_BLOCK vertices (shading/variants.py).
     """
     literally(features)
     use_colors = vertex_colors.shape[0] > 0
     separate = (features & SEPARATE_SPECULAR) != 0
     base = 6 if separate else 3
     per_slot = 6 if separate else 3
-    for v in prange(normals.shape[0]):
-        if use_colors:
-            amb_r, amb_g, amb_b = vertex_colors[v, 0], vertex_colors[v, 1], vertex_colors[v, 2]
-            dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
-        else:
-            amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
-            dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
-        nx, ny, nz = normals[v, 0], normals[v, 1], normals[v, 2]
-        px, py, pz = positions[v, 0], positions[v, 1], positions[v, 2]
-        r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
-        sr, sg, sb = 0.0, 0.0, 0.0
-        for c in range(base, out.shape[1]):
-            out[v, c] = 0.0
-        vx, vy, vz = _view_vector(px, py, pz, features)
-        for i in range(lights.shape[0]):
-            ar, ag, ab, dr, dg, db, qr, qg, qb = _light_parts(lights[i], nx, ny, nz, px, py, pz, vx, vy, vz, mat,
-                                                              amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, features)
-            slot = shadow_slot[i] if (features & SHADOWS) != 0 else -1
-            if slot >= 0:
-                r, g, b = r + ar, g + ag, b + ab
-                o = base + slot * per_slot
-                if separate:
-                    out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr), _cap(dg), _cap(db)
-                    out[v, o + 3], out[v, o + 4], out[v, o + 5] = _cap(qr), _cap(qg), _cap(qb)
-                else:
-                    out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr + qr), _cap(dg + qg), _cap(db + qb)
-            elif separate:
-                r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
-                sr, sg, sb = sr + qr, sg + qg, sb + qb
+    for start in range(lane * VERTEX_BLOCK, normals.shape[0], lanes * VERTEX_BLOCK):
+        for v in range(start, min(start + VERTEX_BLOCK, normals.shape[0])):
+            if use_colors:
+                amb_r, amb_g, amb_b = vertex_colors[v, 0], vertex_colors[v, 1], vertex_colors[v, 2]
+                dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
             else:
-                r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
-        if n_slots == 0:
-            out[v, 0], out[v, 1], out[v, 2] = _clamp01(r), _clamp01(g), _clamp01(b)
-            if separate:
-                out[v, 3], out[v, 4], out[v, 5] = _clamp01(sr), _clamp01(sg), _clamp01(sb)
-        else:
-            out[v, 0], out[v, 1], out[v, 2] = _cap(r), _cap(g), _cap(b)
-            if separate:
-                out[v, 3], out[v, 4], out[v, 5] = _cap(sr), _cap(sg), _cap(sb)
+                amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
+                dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+            nx, ny, nz = normals[v, 0], normals[v, 1], normals[v, 2]
+            px, py, pz = positions[v, 0], positions[v, 1], positions[v, 2]
+            r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
+            sr, sg, sb = 0.0, 0.0, 0.0
+            for c in range(base, out.shape[1]):
+                out[v, c] = 0.0
+            vx, vy, vz = _view_vector(px, py, pz, features)
+            for i in range(lights.shape[0]):
+                ar, ag, ab, dr, dg, db, qr, qg, qb = _light_parts(lights[i], nx, ny, nz, px, py, pz, vx, vy, vz, mat,
+                                                                  amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, features)
+                slot = shadow_slot[i] if (features & SHADOWS) != 0 else -1
+                if slot >= 0:
+                    r, g, b = r + ar, g + ag, b + ab
+                    o = base + slot * per_slot
+                    if separate:
+                        out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr), _cap(dg), _cap(db)
+                        out[v, o + 3], out[v, o + 4], out[v, o + 5] = _cap(qr), _cap(qg), _cap(qb)
+                    else:
+                        out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr + qr), _cap(dg + qg), _cap(db + qb)
+                elif separate:
+                    r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
+                    sr, sg, sb = sr + qr, sg + qg, sb + qb
+                else:
+                    r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
+            if n_slots == 0:
+                out[v, 0], out[v, 1], out[v, 2] = _clamp01(r), _clamp01(g), _clamp01(b)
+                if separate:
+                    out[v, 3], out[v, 4], out[v, 5] = _clamp01(sr), _clamp01(sg), _clamp01(sb)
+            else:
+                out[v, 0], out[v, 1], out[v, 2] = _cap(r), _cap(g), _cap(b)
+                if separate:
+                    out[v, 3], out[v, 4], out[v, 5] = _cap(sr), _cap(sg), _cap(sb)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -225,9 +237,9 @@ def combine_terms(attrs, n_slots, visibility, texel, features, out):
 
 # --- Phong: every fragment lit -----------------------------------------------------------
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def shade_fragments(attrs, faces, face_material, face_back, face_normal, face_colored, materials, color_col,
-                    lights, global_ambient, shadow_slot, visibility, texel, features, out):
+@njit(cache=True, nogil=True, error_model="numpy")
+def shade_fragments(lane, lanes, attrs, faces, face_material, face_back, face_normal, face_colored, materials,
+                    color_col, lights, global_ambient, shadow_slot, visibility, texel, features, out):
     """Phong shading of a list of fragments, with the effects: out[k] = fragment k's color.
 
     attrs[k] holds (n, p) and, from color_col on, the vertex color, which
@@ -235,26 +247,28 @@ def shade_fragments(attrs, faces, face_material, face_back, face_normal, face_co
     object has vertex colors (face_colored); the normal is renormalized here (the face's own where
     interpolation cancelled it), negated for back faces lit as such, as
     lighting.shade_pixels does. The texel (TEXTURE) multiplies the primary
-    color, the secondary is added after it, and the sum is clamped.
+    color, the secondary is added after it, and the sum is clamped. This
+    lane takes every lanes-th block of FRAGMENT_BLOCK fragments.
     """
     literally(features)
-    for k in prange(attrs.shape[0]):
-        f = faces[k]
-        nx, ny, nz = pixel_normal(float(attrs[k, 0]), float(attrs[k, 1]), float(attrs[k, 2]),
-                                  f, face_normal, face_back)
-        mat = materials[face_material[f]]
-        if face_colored[f]:
-            amb_r, amb_g, amb_b = attrs[k, color_col], attrs[k, color_col + 1], attrs[k, color_col + 2]
-            dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
-        else:
-            amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
-            dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
-        r, g, b, sr, sg, sb = light_point_split(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]),
-                                                float(attrs[k, 5]), mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
-                                                lights, global_ambient, shadow_slot, visibility[k], features)
-        if (features & TEXTURE) != 0:
-            r, g, b = r * texel[k, 0], g * texel[k, 1], b * texel[k, 2]
-        out[k, 0], out[k, 1], out[k, 2] = _clamp01(r + sr), _clamp01(g + sg), _clamp01(b + sb)
+    for start in range(lane * FRAGMENT_BLOCK, attrs.shape[0], lanes * FRAGMENT_BLOCK):
+        for k in range(start, min(start + FRAGMENT_BLOCK, attrs.shape[0])):
+            f = faces[k]
+            nx, ny, nz = pixel_normal(float(attrs[k, 0]), float(attrs[k, 1]), float(attrs[k, 2]),
+                                      f, face_normal, face_back)
+            mat = materials[face_material[f]]
+            if face_colored[f]:
+                amb_r, amb_g, amb_b = attrs[k, color_col], attrs[k, color_col + 1], attrs[k, color_col + 2]
+                dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
+            else:
+                amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
+                dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+            r, g, b, sr, sg, sb = light_point_split(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]),
+                                                    float(attrs[k, 5]), mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
+                                                    lights, global_ambient, shadow_slot, visibility[k], features)
+            if (features & TEXTURE) != 0:
+                r, g, b = r * texel[k, 0], g * texel[k, 1], b * texel[k, 2]
+            out[k, 0], out[k, 1], out[k, 2] = _clamp01(r + sr), _clamp01(g + sg), _clamp01(b + sb)
 
 
 def no_visibility(n: int) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Calling a kernel variant: one argument made a compile-time constant.
+"""Calling a kernel variant: one argument made a compile-time constant, the work spread over lanes.
 
 The lighting kernels take the effect plan's feature bits as a Numba
 literal (`literally(features)`), so each plan compiles its own machine
@@ -8,22 +8,80 @@ retries with the literal, which costs a full type inference (about a
 second) per call. Here the literal signature is built once, compiled or
 loaded from the disk cache once, and its entry point called directly:
 a few microseconds per call.
+
+Lanes: a kernel whose first two parameters are ``lane, lanes`` is serial,
+GIL-free code over every lanes-th block of its work (blocks of a fixed
+size, so what each block computes never depends on the lane count). All
+lanes run at once, one on the calling thread and the others on a pool of
+threads, as many lanes as Numba has threads. The effect kernels of
+shading/terms.py are built this way because each effect plan compiles
+them anew: a serial kernel compiles in about 40 % of the time of a
+`parallel=True` one, whose parallel-loop machinery is compiled for every
+variant. The plain path's lighting keeps `parallel=True`: run in lanes
+beside Numba's own (OpenMP) threads, its Phong frames measured about a
+third slower, the teapot at 1920x1080 17.9 ms against 24.4 ms.
 """
 
 from __future__ import annotations
 
+import inspect
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
 from numba.core import types
 
+_laned: dict[int, bool] = {}
+_pool_lock = threading.Lock()
+_pool: ThreadPoolExecutor | None = None
+_pool_size = 0
 
-def call_variant(kernel, literal_index: int, *args):
-    """kernel(*args), with args[literal_index] (an int) compiled in as a constant."""
+
+def call_variant(kernel, literal_index: int, *args, work: int | None = None):
+    """kernel(*args), with args[literal_index] (an int) compiled in as a constant.
+
+    A laned kernel runs on min(threads, work) lanes; `work` is its number
+    of blocks (None: as many lanes as threads).
+    """
+    if not _is_laned(kernel):
+        return _compiled(kernel, literal_index, args).entry_point(*args)
+    lanes = numba.get_num_threads() if work is None else max(1, min(numba.get_num_threads(), work))
+    entry = _compiled(kernel, literal_index + 2, (0, 1) + args).entry_point
+    if lanes == 1:
+        entry(0, 1, *args)
+        return None
+    pending = [_workers(lanes - 1).submit(entry, lane, lanes, *args) for lane in range(1, lanes)]
+    entry(0, lanes, *args)
+    for job in pending:
+        job.result()
+    return None
+
+
+def _compiled(kernel, literal_index, args):
     signature = tuple(types.literal(int(a)) if i == literal_index else numba.typeof(a) for i, a in enumerate(args))
     compiled = kernel.overloads.get(signature)
     if compiled is None:
         kernel.compile(signature)           # from the disk cache when it is there
         compiled = kernel.overloads[signature]
-    return compiled.entry_point(*args)
+    return compiled
+
+
+def _is_laned(kernel) -> bool:
+    key = id(kernel)
+    if key not in _laned:
+        names = list(inspect.signature(kernel.py_func).parameters)[:2]
+        _laned[key] = names == ["lane", "lanes"]
+    return _laned[key]
+
+
+def _workers(size: int) -> ThreadPoolExecutor:
+    """The pool the extra lanes run on, grown when Numba's thread count grows."""
+    global _pool, _pool_size
+    with _pool_lock:
+        if _pool is None or _pool_size < size:
+            _pool = ThreadPoolExecutor(max_workers=size, thread_name_prefix="scanshade-lane")
+            _pool_size = size
+        return _pool
 
 
 def compiled_variants(kernel) -> list[int]:
