@@ -11,13 +11,16 @@ import pytest
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 
-@pytest.mark.parametrize("mode", ["gouraud", "phong", "hidden-line"])
-def test_one_and_two_threads_give_bit_identical_frames(tmp_path, mode):
+@pytest.mark.parametrize("scene, mode", [("teapot", "gouraud"), ("teapot", "phong"), ("teapot", "hidden-line"),
+                                         # shadows, a texture, a glass and the separate specular color:
+                                         # the effect kernels, run in lanes (shading/variants.py)
+                                         ("desk_lamp", "gouraud"), ("desk_lamp", "phong")])
+def test_one_and_two_threads_give_bit_identical_frames(tmp_path, scene, mode):
     frames = []
     for threads in ("1", "2"):
         out = tmp_path / f"t{threads}.npy"
         env = dict(os.environ, NUMBA_NUM_THREADS=threads)
-        subprocess.run([sys.executable, "-m", "scanshade", "render", str(SCENES / "teapot.toml"), "-o", str(out),
+        subprocess.run([sys.executable, "-m", "scanshade", "render", str(SCENES / f"{scene}.toml"), "-o", str(out),
                         "--shading", mode, "--size", "320x240"], env=env, check=True, capture_output=True)
         frames.append(np.load(out))
     assert frames[0].shape == (240, 320, 3)
