@@ -46,10 +46,8 @@ event.register("numba:compile", _clock)
 
 
 def _lighting_variants():
-    from scanshade.shading import lighting
-    from scanshade.shading.variants import compiled_variants
-
-    return sum(len(compiled_variants(k)) for k in (lighting.light_vertices, lighting.shade_pixels))
+    """The budget's count: variants of the plain path's two lighting kernels."""
+    return sum(1 for kernel, _ in _variant_keys() if kernel in ("light_vertices", "shade_pixels"))
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -15,3 +15,15 @@ def as_input(array, dtype) -> np.ndarray:
     view = np.ascontiguousarray(array, dtype=dtype).view()
     view.flags.writeable = False
     return view
+
+
+def as_attributes(attrs, n_vertices: int) -> np.ndarray:
+    """Per-vertex attributes as a read-only (n_vertices, K) float64 view (as_input).
+
+    reshape(0, -1) is ambiguous to NumPy: with no vertices the channel
+    count given is kept.
+    """
+    attrs = np.asarray(attrs, dtype=np.float64)
+    if n_vertices:
+        return as_input(attrs.reshape(n_vertices, -1), np.float64)
+    return as_input(attrs.reshape(0, attrs.shape[-1] if attrs.ndim == 2 else 0), np.float64)

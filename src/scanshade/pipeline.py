@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scanshade.geometry import transform
-from scanshade.kernelargs import as_input
 from scanshade.geometry.clip import clip_segments, clip_triangles
 from scanshade.geometry.vertex import object_geometry
+from scanshade.kernelargs import as_input
 from scanshade.raster import framebuffer
-from scanshade.raster.edges import snap, window_coords
+from scanshade.raster.edges import window_coords
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import lighting
 from scanshade.shading.faces import paint_faces
@@ -177,7 +177,7 @@ def _phong_attributes(part: _Part):
     return np.hstack((part.normals, part.eye, part.colors)) if len(part.colors) else np.hstack((part.normals, part.eye))
 
 
-def _window(pos: np.ndarray, tris: np.ndarray, width: int, height: int):
+def _window(pos: np.ndarray, width: int, height: int):
     """Divide and viewport: snapped x, y; z; 1/w (raster/edges.py: window_coords)."""
     n = len(pos)
     xs, ys, zs, iws = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n), np.empty(n)
@@ -238,7 +238,7 @@ def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None,
     stats.triangles += len(faces)
     t = time.perf_counter()
     pos, attrs, tris, src = clip_triangles(pos, attrs, faces, r.width, r.height)
-    xs, ys, zs, iws = _window(pos, tris, r.width, r.height)
+    xs, ys, zs, iws = _window(pos, r.width, r.height)
     t = stats.add("geometry", t)
     stats.clipped_triangles += len(tris)
     shape = (r.height, r.width)

@@ -37,7 +37,7 @@ def cross2(a, b):
 def to_window(pos, tris):
     """Clip and divide as the pipeline does: snapped window x, y, and z, 1/w, with the clipped triangles."""
     pos, _, out, src = clip_triangles(pos, np.zeros((len(pos), 0)), tris, W, H)
-    xs, ys, zs, iws = pipeline._window(pos, out, W, H)
+    xs, ys, zs, iws = pipeline._window(pos, W, H)
     used = np.unique(out)
     if len(used):
         assert np.isfinite(zs[used]).all() and np.isfinite(iws[used]).all() and (iws[used] > 0).all()

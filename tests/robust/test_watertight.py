@@ -173,7 +173,7 @@ def window_triangles(data, folder, cull):
     view, proj = transform.camera_matrices(scene.camera, W, H)
     part = pipeline._object_part(scene.objects[0], 0, scene, view, proj)
     pos, _, tris, _ = clip_triangles(part.clip, np.zeros((len(part.clip), 0)), part.faces, W, H)
-    xs, ys, _, _ = pipeline._window(pos, tris, W, H)
+    xs, ys, _, _ = pipeline._window(pos, W, H)
     return np.column_stack((xs, ys)), tris
 
 

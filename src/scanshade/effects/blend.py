@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from scanshade.kernelargs import as_input
+from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import edge_start, edge_step, first_row, sort_by_y
 from scanshade.raster.scanline import _A, _IW, _Z, BAND, _anchor, _load_channels, _plane, bin_triangles
 
@@ -137,11 +137,10 @@ def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspe
     in submission order; pixel[k] = y * width + x of fragment k.
     """
     height, width = opaque_depth.shape
-    attrs = np.ascontiguousarray(attrs, dtype=np.float64).reshape(len(xs), -1) if len(xs) else \
-        np.zeros((0, attrs.shape[-1] if np.ndim(attrs) == 2 else 0))
+    attrs = as_attributes(attrs, len(xs))
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     xs, ys, ids = as_input(xs, np.int64), as_input(ys, np.int64), as_input(ids, np.int32)
-    zs, iws, attrs = as_input(zs, np.float64), as_input(iws, np.float64), as_input(attrs, np.float64)
+    zs, iws = as_input(zs, np.float64), as_input(iws, np.float64)
     band_start, band_tris = bin_triangles(ys, tris, height)
     counts = np.zeros(height * width, np.int64)
     k_attr = attrs.shape[1]

@@ -305,7 +305,7 @@ def _to_window(batch, scene, stats):
     stats.triangles += len(batch.faces)
     pos, attrs, tris, src = clip_triangles(batch.clip, batch.attrs, batch.faces, r.width, r.height)
     stats.clipped_triangles += len(tris)
-    xs, ys, zs, iws = _window(pos, tris, r.width, r.height)
+    xs, ys, zs, iws = _window(pos, r.width, r.height)
     return xs, ys, zs, iws, attrs, tris, src.astype(np.int32)
 
 

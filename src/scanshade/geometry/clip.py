@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from scanshade.kernelargs import as_input
+from scanshade.kernelargs import as_attributes, as_input
 
 GUARD_PX = 2.0 ** 19          # window coordinates stay within this many pixels of the center
 _MAX_POLY = 12                # a triangle cut by 6 planes has at most 9 vertices
@@ -212,12 +212,9 @@ def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: i
     index of the input triangle it came from.
     """
     planes = clip_planes(width, height)
-    pos = np.ascontiguousarray(pos, dtype=np.float64)
-    attr = np.ascontiguousarray(attr, dtype=np.float64)
-    # reshape(0, -1) is ambiguous to NumPy: with no vertices keep the channel count given.
-    attr = attr.reshape(pos.shape[0], -1) if len(pos) else attr.reshape(0, attr.shape[-1] if attr.ndim == 2 else 0)
+    pos = as_input(pos, np.float64)
+    attr = as_attributes(attr, len(pos))
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
-    pos, attr = as_input(pos, np.float64), as_input(attr, np.float64)
     n = tris.shape[0]
     if _count_outside(planes, pos) == 0:   # all in view, the usual case: every triangle kept whole
         return pos, attr, tris, np.arange(n)

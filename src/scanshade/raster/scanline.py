@@ -64,7 +64,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from scanshade.kernelargs import as_input
+from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 
 BAND = 16
@@ -348,13 +348,12 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     passed in to draw over what is there; missing ones, and with `clear`
     the passed ones too (reused memory), start cleared: depth 1, id -1,
     attributes `clear_attrs` (a value, one per channel, or None to leave
-    them unset where no triangle wins), each band by the thread that draws it. Buffer rows are window rows (y = 0 at the bottom),
-    or image rows (row 0 at the top) with `image_rows`.
+    them unset where no triangle wins), each band by the thread that draws
+    it. Buffer rows are window rows (y = 0 at the bottom), or image rows
+    (row 0 at the top) with `image_rows`.
     Returns (depth, attr_buf, id_buf, fragments).
     """
-    attrs = np.ascontiguousarray(attrs, dtype=np.float64)
-    # reshape(0, -1) is ambiguous to NumPy: with no vertices keep the channel count given.
-    attrs = attrs.reshape(len(xs), -1) if len(xs) else attrs.reshape(0, attrs.shape[-1] if attrs.ndim == 2 else 0)
+    attrs = as_attributes(attrs, len(xs))
     k_attr = attrs.shape[1]
     attr_clear = np.zeros(0, np.float32)
     if (attr_buf is None or clear) and clear_attrs is not None:
@@ -366,8 +365,7 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     band_start, band_tris = bin_triangles(ys, tris, height)
-    fragments = raster_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), as_input(attrs, np.float64),
-                             tris, as_input(ids, np.int32), float(offset_factor), bool(perspective),
+    fragments = raster_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32), float(offset_factor), bool(perspective),
                              bool(image_rows), band_start, band_tris, clear_depth, clear_ids, attr_clear,
                              depth, attr_buf, id_buf)
     return depth, attr_buf, id_buf, int(fragments)
