@@ -67,7 +67,8 @@ def _variant_keys():
     from scanshade.shading.variants import compiled_variants
 
     kernels = []
-    for module, names in (("scanshade.shading.lighting", ("light_vertices", "shade_pixels")),
+    for module, names in (("scanshade.shading.lighting", ("light_vertices",)),
+                          ("scanshade.shading.pixels", ("shade_pixels",)),
                           ("scanshade.shading.terms", ("shade_fragments", "light_vertex_terms", "combine_terms"))):
         if module in sys.modules:
             kernels += [getattr(sys.modules[module], name) for name in names]

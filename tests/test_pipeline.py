@@ -172,7 +172,8 @@ def test_phong_renormalizes_the_interpolated_normal():
 
 
 def test_phong_shading_kernel_normalizes_any_length():
-    from scanshade.shading.lighting import pack_lights, pack_material, shade_pixels
+    from scanshade.shading.lighting import pack_lights, pack_material
+    from scanshade.shading.pixels import shade_pixels
     from scanshade.shading.plan import ALL_FEATURES, LOCAL_VIEWER, REFLECTION
     from scanshade.shading.variants import call_variant
     from scanshade.scene.model import Light, Material

@@ -24,7 +24,8 @@ from scanshade.raster.edges import window_coords
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import lighting
 from scanshade.shading.faces import paint_faces
-from scanshade.shading.lighting import light_vertices, shade_pixels
+from scanshade.shading.lighting import light_vertices
+from scanshade.shading.pixels import shade_pixels
 from scanshade.shading import plan
 from scanshade.shading.plan import make_plan
 from scanshade.shading.variants import call_variant

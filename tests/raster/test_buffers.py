@@ -2,9 +2,11 @@
 
 import numpy as np
 import pytest
+from numba import njit
 
 from scanshade.kernelargs import as_input
 from scanshade.raster.edges import SUBPIXEL, snap, window_coords
+from scanshade.raster.framebuffer import spread, spread_step
 from scanshade.raster.scanline import BAND, bin_triangles, rasterize
 
 # The right triangle of test_scanline.py, its corner on the center of pixel (1, 1).
@@ -128,3 +130,40 @@ def test_window_coords_give_zeros_for_vertices_no_triangle_can_use():
     window_coords(as_input(pos, np.float64), 64.0, 64.0, xs, ys, zs, iws)
     assert xs.tolist() == [0] * 5 and ys.tolist() == [0] * 5
     assert zs.tolist() == [0.0] * 5 and iws.tolist() == [0.0] * 5
+
+
+@pytest.mark.parametrize("width", [1, 7, 8, 21, 64])
+def test_clears_and_fills_reach_every_pixel_and_channel_of_any_width(width):
+    # eight pixels at a time, then the rest: widths below, at and past a block
+    from scanshade.raster.framebuffer import fill_color
+
+    rgb = np.array([0.25, 0.5, 0.75], np.float32)
+    out = np.full((3, width, 3), np.nan, np.float32)
+    fill_color(out, rgb)
+    assert (out == rgb).all()
+    attrs = np.full((16, width, 2), np.nan, np.float32)
+    fixed = snap(np.array(CORNER))
+    _, a, _, frags = rasterize(fixed[:, 0].copy(), fixed[:, 1].copy(), np.array([0.25, 0.5, 0.75]), np.ones(3),
+                               np.zeros((3, 2)), np.array([[0, 1, 2]]), np.array([7], np.int32), width=width,
+                               height=16, perspective=False, attr_buf=attrs, clear=True, clear_attrs=[-1.0, 2.0])
+    assert frags == (10 if width >= 7 else 0)
+    np.testing.assert_array_equal(a[..., 0] == 0.0, a[..., 1] == 0.0)   # the triangle wrote zeros
+    uncovered = a[..., 0] != 0.0
+    assert uncovered.sum() == 16 * width - frags
+    assert (a[uncovered] == [-1.0, 2.0]).all()
+
+
+@njit(cache=True)
+def _spread_order(n):
+    step = spread_step(n)
+    return np.array([spread(i, n, step) for i in range(n)])
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 68, 240, 480, 720, 1080, 2160, 4096, 65520])
+def test_spread_deals_every_row_exactly_once_and_evenly(n):
+    order = _spread_order(n)
+    assert sorted(order.tolist()) == list(range(n))
+    if n >= 68:     # any quarter of the loop (one thread's share of 4) takes rows from all over the frame
+        for quarter in np.array_split(order, 4):
+            counts = np.histogram(quarter, bins=4, range=(0, n))[0]
+            assert counts.min() >= 0.8 * counts.max(), counts

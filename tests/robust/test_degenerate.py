@@ -120,7 +120,8 @@ def test_unnormalized_normals_give_the_normalized_picture(tmp_path):
 def test_normals_that_cancel_fall_back_to_the_face_normal():
     # Phong: interpolated normals of exactly zero length (and denormal ones) at some pixels.
     from scanshade.scene.model import Light, Material
-    from scanshade.shading.lighting import pack_lights, pack_material, shade_pixels
+    from scanshade.shading.lighting import pack_lights, pack_material
+    from scanshade.shading.pixels import shade_pixels
 
     lights = pack_lights([Light(position=(0.0, 0.0, 1.0, 0.0), space="eye")], np.eye(4))
     mat = pack_material(Material(specular=(1.0, 1.0, 1.0), shininess=128.0))[None, :]

@@ -40,11 +40,43 @@ def color_target(height: int, width: int, out=None) -> np.ndarray:
 @njit(cache=True, parallel=True)
 def fill_color(out, rgb):
     """Every pixel of out set to rgb (a clear, glClear's color part)."""
+    block = pixel_block(rgb, out.dtype)
+    flat = out.reshape(out.size)
+    row = out.shape[1] * 3
     for y in prange(out.shape[0]):
-        for x in range(out.shape[1]):
-            out[y, x, 0] = rgb[0]
-            out[y, x, 1] = rgb[1]
-            out[y, x, 2] = rgb[2]
+        fill_values(flat, y * row, (y + 1) * row, block)
+
+
+@njit(cache=True, inline="always")
+def pixel_block(value, dtype):
+    """One pixel's channels `value`, eight times over: what fill_values copies."""
+    block = np.empty(8 * value.shape[0], dtype)
+    for j in range(block.shape[0]):
+        block[j] = value[j % value.shape[0]]
+    return block
+
+
+@njit(cache=True, inline="always")
+def fill_values(flat, begin, end, block):
+    """flat[begin:end] (whole pixels of K channels in a flattened C-contiguous buffer) set to a pixel's value.
+
+    Copied eight pixels (8K values) at a time from `block` (pixel_block),
+    the loop is wide vector stores; pixel by pixel and channel by channel,
+    it would be K scalar stores a pixel. Flat indices, not a row's view:
+    inside a parallel loop Numba may hoist a view out of the branch that
+    guards it.
+    """
+    size = block.shape[0]
+    k = size // 8
+    i = begin
+    while i + size <= end:
+        for j in range(size):
+            flat[i + j] = block[j]
+        i += size
+    while i < end:      # the last pixels, fewer than eight
+        for j in range(k):
+            flat[i + j] = block[j]
+        i += k
 
 
 @njit(cache=True, parallel=True)
@@ -55,3 +87,35 @@ def flip_rows(src, out):
         for x in range(src.shape[1]):
             for c in range(src.shape[2]):
                 out[height - 1 - y, x, c] = src[y, x, c]
+
+
+# Not inline="always": inlined ahead of raster_bands' prange (Numba 0.68), its loop silently broke the
+# kernel (no fragment was drawn; tests/raster/test_buffers.py caught it). Called once per kernel call.
+@njit(cache=True)
+def spread_step(n):
+    """The stride of spread for n rows: near n / golden ratio and coprime with n, so i -> i * step % n
+    visits every row once, and the rows of any stretch of i are scattered evenly over the frame."""
+    step = max(1, int(n * 0.6180339887498949))
+    while _gcd(step, n) != 1:
+        step += 1
+    return step
+
+
+@njit(cache=True)
+def _gcd(a, b):
+    while b != 0:
+        a, b = b, a % b
+    return a
+
+
+@njit(cache=True, inline="always")
+def spread(i, n, step):
+    """The row (or band) that iteration i of a parallel loop over n of them draws (step: spread_step(n)).
+
+    Numba hands each thread one contiguous range of iterations, and a
+    picture's work is seldom even from top to bottom (a teapot's lower half
+    covers 30 % more pixels than its upper half); dealt in this scattered
+    order, each thread gets rows from all over the frame. Which thread draws
+    a row never changes what is drawn in it.
+    """
+    return (np.int64(i) * step) % n   # a prange index is unsigned: unsigned times signed is a float in Numba

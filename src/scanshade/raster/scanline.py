@@ -66,6 +66,7 @@ from numba import njit, prange
 
 from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
+from scanshade.raster.framebuffer import fill_values, pixel_block, spread, spread_step
 
 BAND = 16
 _Z, _IW, _A = 0, 1, 2   # channel layout of the stepped quantities: depth, 1/w, attributes...
@@ -286,13 +287,13 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
 
 
 @njit(cache=True, inline="always")
-def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf):
+def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf):
     """A band's rows cleared by the thread that draws them (first touch of fresh memory, in cache).
 
     Plain loops, not slice assignments: inside a parallel loop Numba may
     hoist a slice's view out of the branch that guards it.
     """
-    height, width, k_attr = depth.shape[0], depth.shape[1], attr_clear.shape[0]
+    height, width, k_attr = depth.shape[0], depth.shape[1], attr_block.shape[0] // 8
     for y in range(y0, y1):
         r = height - 1 - y if flip else y
         if clear_depth:
@@ -302,9 +303,7 @@ def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_clear, depth, attr_bu
             for x in range(width):
                 id_buf[r, x] = -1
         if k_attr > 0:
-            for x in range(width):
-                for c in range(k_attr):
-                    attr_buf[r, x, c] = attr_clear[c]
+            fill_values(attr_flat, r * width * k_attr, (r + 1) * width * k_attr, attr_block)
 
 
 @njit(cache=True, parallel=True)
@@ -319,7 +318,11 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
     n_bands = band_start.shape[0] - 1
     n_chan = attrs.shape[1] + _A
     written = np.zeros(n_bands, np.int64)
-    for b in prange(n_bands):
+    attr_block = pixel_block(attr_clear, attr_buf.dtype)
+    attr_flat = attr_buf.reshape(attr_buf.size)
+    step = spread_step(n_bands)
+    for i in prange(n_bands):
+        b = spread(i, n_bands, step)
         vals = np.empty((3, n_chan))
         gx = np.empty(n_chan)
         gy = np.empty(n_chan)
@@ -328,7 +331,7 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
         hi = np.empty(n_chan)
         y0 = b * BAND
         y1 = min(y0 + BAND, height)
-        _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf)
+        _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
         for j in range(band_start[b], band_start[b + 1]):
             t = band_tris[j]
             written[b] += _triangle(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,

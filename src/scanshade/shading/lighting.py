@@ -233,35 +233,3 @@ def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambien
             normals[v, 0], normals[v, 1], normals[v, 2],
             positions[v, 0], positions[v, 1], positions[v, 2],
             mat, ar, ag, ab, dr, dg, db, lights, global_ambient, features)
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
-                 global_ambient, features, background, out):
-    """Phong shading: light every covered pixel from its interpolated normal and position.
-
-    attr_buf[y, x] holds (n, p) or (n, p, vertex color); the normal is
-    renormalized here. Pixels no face covers get the background color. A normal that interpolation cancelled (length 0)
-    falls back to the face's own normal. Back faces (face_back) are lit with
-    their material and the normal negated, as two-sided lighting says.
-    """
-    literally(features)
-    use_colors = attr_buf.shape[2] >= 9
-    for y in prange(id_buf.shape[0]):
-        for x in range(id_buf.shape[1]):
-            f = id_buf[y, x]
-            if f < 0:
-                out[y, x, 0], out[y, x, 1], out[y, x, 2] = background[0], background[1], background[2]
-                continue
-            nx, ny, nz = pixel_normal(attr_buf[y, x, 0], attr_buf[y, x, 1], attr_buf[y, x, 2],
-                                      f, face_normal, face_back)
-            mat = materials[face_material[f]]
-            if use_colors:
-                ar, ag, ab = attr_buf[y, x, 6], attr_buf[y, x, 7], attr_buf[y, x, 8]
-                dr, dg, db = ar, ag, ab
-            else:
-                ar, ag, ab = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
-                dr, dg, db = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
-            out[y, x, 0], out[y, x, 1], out[y, x, 2] = light_point(
-                nx, ny, nz, attr_buf[y, x, 3], attr_buf[y, x, 4], attr_buf[y, x, 5],
-                mat, ar, ag, ab, dr, dg, db, lights, global_ambient, features)

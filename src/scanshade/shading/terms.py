@@ -246,7 +246,7 @@ def shade_fragments(lane, lanes, attrs, faces, face_material, face_back, face_no
     stands in for the material's ambient and diffuse where the face's
     object has vertex colors (face_colored); the normal is renormalized here (the face's own where
     interpolation cancelled it), negated for back faces lit as such, as
-    lighting.shade_pixels does. The texel (TEXTURE) multiplies the primary
+    pixels.shade_pixels does. The texel (TEXTURE) multiplies the primary
     color, the secondary is added after it, and the sum is clamped. This
     lane takes every lanes-th block of FRAGMENT_BLOCK fragments.
     """
