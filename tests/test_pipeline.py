@@ -185,7 +185,7 @@ def test_phong_shading_kernel_normalizes_any_length():
     for i, length in enumerate([1.0 / np.linalg.norm(n), 0.01, 40.0]):
         attr[0, i, :3] = n * length
         attr[0, i, 3:] = [0.1, 0.2, -3.0]
-    out = np.zeros((1, 3, 3))
+    out = np.zeros((1, 3, 3), np.float32)
     call_variant(shade_pixels, 8, attr, np.zeros((1, 3), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
                  np.zeros((1, 3)), mat, lights, np.array([0.2, 0.2, 0.2]), ALL_FEATURES & ~LOCAL_VIEWER & ~REFLECTION,
                  np.zeros(3), out)

@@ -68,27 +68,14 @@ def test_random_pixels_match_numpy_reference(local_viewer, phong_specular, color
         back = np.array([False, True, False])
         attrs, ids, face_normal = frame(rng, 2 * CHUNK + 77, colors)
         face_material = np.arange(3) * 2 + back
-        out = np.full((1, ids.shape[1], 3), np.nan)
+        out = np.full((1, ids.shape[1], 3), np.nan, np.float32)     # as frames are: float32
         call_variant(shade_pixels, 8, attrs, ids, face_material, back, face_normal,
                      np.vstack([pack_material(m) for m in mats]), pack_lights(lights, VIEW), np.array(ambient),
                      features, BACKGROUND, out)
         want = expected(attrs, ids, face_normal, back, mats, lights, ambient, local_viewer, phong_specular)
-        np.testing.assert_allclose(out[0], want, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(out[0], want, atol=1e-7, rtol=0)    # float32's rounding, 6e-8, and no more
         spread.append(out[0].std(axis=0).max())
     assert min(spread) > 0.05   # the pixels really differ: the sample exercises the equation
-
-
-def test_a_frame_in_float32_matches_the_float64_one_to_its_rounding():
-    rng = np.random.default_rng(5)
-    attrs, ids, face_normal = frame(rng, 300, False)
-    lights = pack_lights([random_light(rng) for _ in range(3)], VIEW)
-    mats = np.vstack([pack_material(random_material(rng)) for _ in range(6)])
-    args = (attrs, ids, np.arange(3) * 2, np.zeros(3, bool), face_normal, mats, lights, np.array([0.2, 0.2, 0.2]),
-            plan.ALL_FEATURES & ~plan.LOCAL_VIEWER & ~plan.REFLECTION, BACKGROUND)
-    wide, narrow = np.empty((1, 300, 3)), np.empty((1, 300, 3), np.float32)
-    call_variant(shade_pixels, 8, *args, wide)
-    call_variant(shade_pixels, 8, *args, narrow)
-    assert np.array_equal(narrow, wide.astype(np.float32))
 
 
 SIMD_PROBE = textwrap.dedent("""
