@@ -132,8 +132,9 @@ def test_window_coords_give_zeros_for_vertices_no_triangle_can_use():
     assert zs.tolist() == [0.0] * 5 and iws.tolist() == [0.0] * 5
 
 
+@pytest.mark.parametrize("image_rows", [False, True])
 @pytest.mark.parametrize("width", [1, 7, 8, 21, 64])
-def test_clears_and_fills_reach_every_pixel_and_channel_of_any_width(width):
+def test_clears_and_fills_reach_every_pixel_and_channel_of_any_width(width, image_rows):
     # eight pixels at a time, then the rest: widths below, at and past a block
     from scanshade.raster.framebuffer import fill_color
 
@@ -141,15 +142,16 @@ def test_clears_and_fills_reach_every_pixel_and_channel_of_any_width(width):
     out = np.full((3, width, 3), np.nan, np.float32)
     fill_color(out, rgb)
     assert (out == rgb).all()
-    attrs = np.full((16, width, 2), np.nan, np.float32)
+    attrs = np.full((37, width, 2), np.nan, np.float32)     # three bands, the last one short
     fixed = snap(np.array(CORNER))
     _, a, _, frags = rasterize(fixed[:, 0].copy(), fixed[:, 1].copy(), np.array([0.25, 0.5, 0.75]), np.ones(3),
                                np.zeros((3, 2)), np.array([[0, 1, 2]]), np.array([7], np.int32), width=width,
-                               height=16, perspective=False, attr_buf=attrs, clear=True, clear_attrs=[-1.0, 2.0])
+                               height=37, perspective=False, attr_buf=attrs, clear=True, clear_attrs=[-1.0, 2.0],
+                               image_rows=image_rows)
     assert frags == (10 if width >= 7 else 0)
     np.testing.assert_array_equal(a[..., 0] == 0.0, a[..., 1] == 0.0)   # the triangle wrote zeros
     uncovered = a[..., 0] != 0.0
-    assert uncovered.sum() == 16 * width - frags
+    assert uncovered.sum() == 37 * width - frags
     assert (a[uncovered] == [-1.0, 2.0]).all()
 
 
@@ -167,3 +169,11 @@ def test_spread_deals_every_row_exactly_once_and_evenly(n):
         for quarter in np.array_split(order, 4):
             counts = np.histogram(quarter, bins=4, range=(0, n))[0]
             assert counts.min() >= 0.8 * counts.max(), counts
+
+
+def test_a_buffer_of_the_wrong_shape_or_layout_is_refused_by_name():
+    wrong = np.zeros((7, 7, 2), np.float32)                    # two channels for one attribute
+    strided = np.zeros((7, 14, 1), np.float32)[:, ::2]         # the right shape, not contiguous
+    for buf in (wrong, strided):
+        with pytest.raises(ValueError, match=r"attr_buf must be a C-contiguous array of shape \(7, 7, 1\)"):
+            corner(attr_buf=buf)

@@ -136,6 +136,10 @@ def test_normals_that_cancel_fall_back_to_the_face_normal():
                   face_normal, mat, lights, np.array([0.2, 0.2, 0.2]), general_features(), np.zeros(3), out)
     assert_finite_in_range(out, 0.0, 1.0)
     np.testing.assert_allclose(out[0, 0], out[0, 3])      # the zero normal took the face's (0, 0, 1)
+    # 1e-45 renormalizes to +x, at right angles to the light: the ambient part alone, 0.2 * 0.2
+    np.testing.assert_allclose(out[0, 1], [0.04] * 3, atol=1e-7)
+    # (1e-30, 1e-30, 1e-30) to (1, 1, 1) / sqrt(3): diffuse 0.8 / sqrt(3) besides (n.h)^128 = 3e-31
+    np.testing.assert_allclose(out[0, 2], [0.04 + 0.8 / np.sqrt(3.0)] * 3, atol=1e-7)
 
 
 @pytest.mark.parametrize("name", sorted(REFUSED))

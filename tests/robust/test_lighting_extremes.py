@@ -6,7 +6,9 @@ spot_exponent 128, sums above 1, back faces with and without two-sided
 lighting. Every color is finite, in 0..1, and the contract's value: the
 kernels run with every term compiled in (plan.ALL_FEATURES), one variant
 for the whole file, and are compared with the equation written out here
-in plain Python with the contract's guards.
+in plain Python with the contract's guards. Phong's pixel kernel is held
+to the vertex kernel's values at each of these points (where its float32
+inputs are the same points), to its frame's rounding.
 """
 
 import math
@@ -21,19 +23,38 @@ from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels 
 from scanshade.scene.load import scene_from_dict
 from scanshade.scene.model import Light, Material
 from scanshade.shading.lighting import light_vertices, pack_lights, pack_material
+from scanshade.shading.pixels import shade_pixels
 
 GLOBAL = (0.2, 0.2, 0.2)
 
 
 def kernel(normals, points, material, lights, global_ambient=GLOBAL, phong=False, local_viewer=False):
-    """The packed kernel's colors (eye-space lights, view = identity)."""
+    """The vertex kernel's colors (eye-space lights, view = identity); Phong's pixel kernel, given the same
+    normals and points, must agree with them to its float32 frame's rounding."""
     normals = np.atleast_2d(np.asarray(normals, float))
     points = np.atleast_2d(np.asarray(points, float))
     out = np.full((len(normals), 3), np.nan)
     call_lighting(light_vertices, normals, points, pack_material(material), np.zeros((0, 3)),
                   pack_lights(lights, np.eye(4)), np.asarray(global_ambient, float), general_features(), out)
     assert_finite_in_range(out, 0.0, 1.0)
+    exact = (points.astype(np.float32) == points).all() and (normals.astype(np.float32) == normals).all()
+    if exact:   # pixels carry float32 normals and positions: the same inputs only where those are exact
+        np.testing.assert_allclose(pixel_kernel(normals, points, material, lights, global_ambient), out,
+                                   atol=1e-7, rtol=0)
     return out
+
+
+def pixel_kernel(normals, points, material, lights, global_ambient):
+    """shade_pixels over one row of pixels holding these normals and eye positions."""
+    n = len(normals)
+    attrs = np.zeros((1, n, 6), np.float32)
+    attrs[0, :, :3], attrs[0, :, 3:] = normals, points
+    out = np.full((1, n, 3), np.nan, np.float32)
+    call_lighting(shade_pixels, attrs, np.zeros((1, n), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
+                  normals[:1].copy(), pack_material(material)[None, :], pack_lights(lights, np.eye(4)),
+                  np.asarray(global_ambient, float), general_features(), np.zeros(3, np.float32), out)
+    assert_finite_in_range(out, 0.0, 1.0)
+    return out[0]
 
 
 def contract(n, p, mat, lights, global_ambient=GLOBAL):

@@ -34,6 +34,13 @@ def test_power_is_within_its_stated_bound_over_the_lighting_range():
     assert np.max(np.abs(got - want)) < 1e-12
 
 
+def test_power_at_its_worst_case_is_within_the_overall_bound():
+    # the series' largest error: mantissas just below sqrt(2), times e = 128
+    x = np.nextafter(np.sqrt(2.0) / 2.0 ** np.arange(1, 6), 0.0)
+    got, want = powers(x, 128.0), np.power(x, 128.0)
+    assert np.max(np.abs(got - want) / want) < 6e-11
+
+
 def test_power_edges_are_those_of_c():
     assert powers([0.0, 0.0, 0.3, 1.0, 1.0], [0.0, 2.5, 0.0, 0.0, 77.7]).tolist() == [1.0, 0.0, 1.0, 1.0, 1.0]
     tiny = powers([1e-310, 5e-324], [0.5, 0.01])          # subnormal bases are scaled, not lost

@@ -67,6 +67,8 @@ def fill_values(flat, begin, end, block):
     guards it.
     """
     size = block.shape[0]
+    if size == 0:       # no channels: nothing to fill (and no step to take)
+        return
     k = size // 8
     i = begin
     while i + size <= end:

@@ -362,6 +362,8 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     if (attr_buf is None or clear) and clear_attrs is not None:
         attr_clear = np.broadcast_to(np.asarray(clear_attrs, np.float32), (k_attr,)).copy()
     attr_buf = np.empty((height, width, k_attr), np.float32) if attr_buf is None else attr_buf
+    if attr_buf.shape != (height, width, k_attr) or not attr_buf.flags.c_contiguous:
+        raise ValueError(f"attr_buf must be a C-contiguous array of shape {(height, width, k_attr)}")
     clear_depth, clear_ids = depth is None or clear, id_buf is None or clear
     depth = np.empty((height, width), np.float32) if depth is None else depth
     id_buf = np.empty((height, width), np.int32) if id_buf is None else id_buf

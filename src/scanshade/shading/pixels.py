@@ -11,16 +11,19 @@ the way). Per chunk, three passes:
    per-light switches (local, spot, attenuated, specular) and the
    material are loop invariants, the light vector comes from
    vecmath.direction and the powers from vecmath.power, so LLVM
-   vectorizes it (4 doubles an instruction with AVX2);
+   vectorizes it (4 doubles an instruction with 256-bit vectors);
 3. scatter: the clamped sums to the chunk's pixels.
 
 Same equation, guards and order of operations as lighting.light_point
-(see its notes). They differ in the last bits only: in the powers
-(vecmath's note bounds them: 5e-11 of the result), in the light vector,
-taken here with one exact power-of-two scaling so that a tiny or huge D
-needs no second path, and in reciprocals multiplied where light_point
-divides. The normals are renormalized in float64 (the vertex path's
-float32 inputs squared in float64 never under- or overflow).
+(see its notes). The values differ in the last bits: in the powers
+(vecmath's note bounds them), in the light vector, taken here with one
+exact power-of-two scaling so that a tiny or huge D needs no second path,
+in reciprocals multiplied where light_point divides, and in fused
+multiply-adds (fastmath "contract", which assumes nothing about NaN or
+inf). So a point within rounding of a guard's threshold, an n.s of 1e-17
+say, may fall on its other side here. The normals are renormalized in
+float64: the old float32 renormalization fell back to the face's normal
+below a length of about 3e-23, where float32 squares underflow.
 """
 
 from __future__ import annotations

@@ -11,19 +11,24 @@ vectorizer turns into SIMD instructions:
     2 ** y = 2**j * exp(f ln 2),   j = round(y), |f| <= 1/2
 
 Precision: the atanh series is summed to z^13 (what is left is below
-6.4e-13 absolute in log2 x) and exp's Taylor series to t^10/10! (below
-2.3e-13 of the result for |t| <= ln(2)/2). The error in log2 x is
+6.5e-13 absolute in log2 x) and exp's Taylor series to t^10/10! (below
+3.2e-13 of the result for |t| <= ln(2)/2). The error in log2 x is
 multiplied by e: for the lighting equation's range (x in [0, 1], e up to
-the contract's 128) the result is good to 5e-11 of itself, 1e-12 in
-absolute terms, measured against numpy.power over a million random pairs
-(tests/shading/test_vecmath.py). That is a thousandth of the float32
-frame's own rounding (6e-8), so a frame's colors match those of libm's
-pow except where a value lies within 1e-11 of a float32 rounding boundary.
+the contract's 128) a result above 1e-15 is good to 5e-11 of itself, and
+to 6e-11 at worst (a result near 2**-64, x near sqrt(2) times a power of
+two); every result to 1e-12 absolute. Measured against numpy.power over a
+million random pairs and the worst case (tests/shading/test_vecmath.py).
+That is a thousandth of the float32 frame's own rounding (6e-8), so a
+frame's colors match those of libm's pow except where a value lies within
+1e-11 of a float32 rounding boundary.
 
-Edges, as C's pow: x ** 0 = 1 for every x (0 ** 0 included); 0 ** e = 0
-for e > 0; subnormal x are scaled by 2**64 first, so (1e-310) ** 0.5 is
-1e-155 and not 0; a result below 2**-1022 is 0 (its absolute error is
-that small). NaN in gives NaN out. Arguments are x >= 0 and e >= 0.
+Edges, as C's pow where the lighting equation meets them: x ** 0 = 1 for
+every x >= 0 (0 ** 0 included); 0 ** e = 0 for e > 0; subnormal x are
+scaled by 2**64 first, so (1e-310) ** 0.5 is 1e-155 and not 0; a result
+below about 2**-1022 is 0 (its absolute error is that small). Unlike C's
+pow, a NaN in either argument gives NaN, even with e = 0. The domain is
+x >= 0, e >= 0, with results up to 2**1023 (an x above 1 raised that far
+is clamped there, not inf).
 
 `direction` is the light vector s = D / |D| and the distance |D| without
 the branch light_point takes for a D whose square under- or overflows:
@@ -120,7 +125,8 @@ def direction(dx, dy, dz):
     """(D / |D|, |D|) for any finite D, branch-free, with one square root and one division.
 
     D is first multiplied by the power of two that brings its largest
-    component into [1, 2) (exact: only the exponent changes), so |D|^2
+    component into [1, 2) (exact: only the exponent changes; a subnormal
+    one comes to [2**-52, 1), one of 2**1023 or more to [2, 4)), so |D|^2
     neither under- nor overflows however small or large D is. D = 0 (or
     not finite) gives s = 0 and |D| = max |D_i|.
     """
