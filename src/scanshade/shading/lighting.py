@@ -167,7 +167,11 @@ def pixel_normal(nx, ny, nz, f, face_normal, face_back):
     return nx, ny, nz
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Not inline="always": Numba compiles it once per plan as a function of its own (the bits arrive as a
+# literal and fold away) instead of copying its body into light_vertices' parallel loop and analysing
+# it there again, 1.3 s a variant instead of 3.1 s. LLVM inlines it where it is small (the diffuse-only
+# plan: tests/shading/test_plan.py); elsewhere a call per vertex measured no slower.
+@njit(cache=True, error_model="numpy")
 def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
                 lights, global_ambient, features):
     """The clamped color at one point: unit normal n, eye-space position p.
