@@ -47,7 +47,9 @@ def fill_color(out, rgb):
         fill_values(flat, y * row, (y + 1) * row, block)
 
 
-@njit(cache=True, inline="always")
+# A plain function, called once per kernel call ahead of its parallel loop: inlined there, a helper
+# with a loop once broke raster_bands (spread_step's note).
+@njit(cache=True)
 def pixel_block(value, dtype):
     """One pixel's channels `value`, eight times over: what fill_values copies."""
     block = np.empty(8 * value.shape[0], dtype)

@@ -154,6 +154,16 @@ def unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def material_colors(colors, i, col, use_colors, mat):
+    """(ambient rgb, diffuse rgb) at point i: colors[i, col:col + 3] for both where the object has
+    vertex colors (GL_COLOR_MATERIAL), else the material's own."""
+    if use_colors:
+        r, g, b = colors[i, col], colors[i, col + 1], colors[i, col + 2]
+        return r, g, b, r, g, b
+    return mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2], mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def pixel_normal(nx, ny, nz, f, face_normal, face_back):
     """An interpolated normal renormalized; the face's normal where interpolation cancelled it
     (length 0 or not finite); negated on a back face lit as one (two-sided lighting)."""
@@ -227,12 +237,7 @@ def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambien
     literally(features)
     use_colors = vertex_colors.shape[0] > 0
     for v in prange(normals.shape[0]):
-        if use_colors:
-            ar, ag, ab = vertex_colors[v, 0], vertex_colors[v, 1], vertex_colors[v, 2]
-            dr, dg, db = ar, ag, ab
-        else:
-            ar, ag, ab = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
-            dr, dg, db = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+        ar, ag, ab, dr, dg, db = material_colors(vertex_colors, v, 0, use_colors, mat)
         out[v, 0], out[v, 1], out[v, 2] = light_point(
             normals[v, 0], normals[v, 1], normals[v, 2],
             positions[v, 0], positions[v, 1], positions[v, 2],

@@ -30,8 +30,8 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_AMB, M_DIF, M_SHINE, M_SPE,
-                                        _specular_factor, _to_light, pixel_normal, unlit_part)
+from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_SHINE, M_SPE, _specular_factor,
+                                        _to_light, material_colors, pixel_normal, unlit_part)
 from scanshade.shading.plan import (ATTENUATION, LIGHT_AMBIENT, LOCAL_VIEWER,
                                     SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, TEXTURE)
 
@@ -165,12 +165,7 @@ def light_vertex_terms(lane, lanes, normals, positions, mat, vertex_colors, ligh
     per_slot = 6 if separate else 3
     for start in range(lane * VERTEX_BLOCK, normals.shape[0], lanes * VERTEX_BLOCK):
         for v in range(start, min(start + VERTEX_BLOCK, normals.shape[0])):
-            if use_colors:
-                amb_r, amb_g, amb_b = vertex_colors[v, 0], vertex_colors[v, 1], vertex_colors[v, 2]
-                dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
-            else:
-                amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
-                dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+            amb_r, amb_g, amb_b, dif_r, dif_g, dif_b = material_colors(vertex_colors, v, 0, use_colors, mat)
             nx, ny, nz = normals[v, 0], normals[v, 1], normals[v, 2]
             px, py, pz = positions[v, 0], positions[v, 1], positions[v, 2]
             r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
@@ -257,12 +252,7 @@ def shade_fragments(lane, lanes, attrs, faces, face_material, face_back, face_no
             nx, ny, nz = pixel_normal(float(attrs[k, 0]), float(attrs[k, 1]), float(attrs[k, 2]),
                                       f, face_normal, face_back)
             mat = materials[face_material[f]]
-            if face_colored[f]:
-                amb_r, amb_g, amb_b = attrs[k, color_col], attrs[k, color_col + 1], attrs[k, color_col + 2]
-                dif_r, dif_g, dif_b = amb_r, amb_g, amb_b
-            else:
-                amb_r, amb_g, amb_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
-                dif_r, dif_g, dif_b = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
+            amb_r, amb_g, amb_b, dif_r, dif_g, dif_b = material_colors(attrs, k, color_col, face_colored[f], mat)
             r, g, b, sr, sg, sb = light_point_split(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]),
                                                     float(attrs[k, 5]), mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
                                                     lights, global_ambient, shadow_slot, visibility[k], features)
