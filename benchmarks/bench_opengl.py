@@ -1,6 +1,6 @@
 """scanshade against Mesa's software OpenGL, side by side in one run.
 
-    python benchmarks/bench_opengl.py [--frames 50] [--rounds 3] [--goal] [--json results.json]
+    python benchmarks/bench_opengl.py [--frames 50] [--rounds 3] [--goal] [--busy N] [--json results.json]
 
 For each case (a scene at a size) it times, as the median of --frames
 frames after a warm-up:
@@ -18,7 +18,9 @@ each time reported is the median over the rounds: a burst of load on a
 shared machine then moves one round, not the table. --goal runs only the
 three cases the speed goals name (teapot at 640x480 and 1920x1080, the
 200k-triangle sphere). It prints a Markdown table with the ratios
-scanshade / llvmpipe (2 threads).
+scanshade / llvmpipe (2 threads). --busy N keeps N other processes
+spinning on the CPU the whole time, a shared machine made repeatable:
+with 2 cores and --busy 1, every frame shares a core with another job.
 Needs libosmesa6 and libglu1-mesa (Debian) and PyOpenGL (the `reference` extra).
 """
 
@@ -191,12 +193,18 @@ def run_worker(config, frames, goal):
     return json.loads(out.stdout)
 
 
-def run_rounds(frames, rounds, goal):
+def run_rounds(frames, rounds, goal, busy=0):
     """Every configuration once per round; per case, the median over the rounds."""
     runs = {config: [] for config in CONFIGS}
-    for _ in range(rounds):
-        for config in CONFIGS:
-            runs[config].append(run_worker(config, frames, goal))
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
+    try:
+        for _ in range(rounds):
+            for config in CONFIGS:
+                runs[config].append(run_worker(config, frames, goal))
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+            spinner.wait()
     results = {}
     for config, found in runs.items():
         good = [r for r in found if "error" not in r]
@@ -243,6 +251,8 @@ def main():
     parser.add_argument("--frames", type=int, default=50)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--goal", action="store_true", help="only the three cases of the speed goals")
+    parser.add_argument("--busy", type=int, default=0, metavar="N",
+                        help="keep N other processes spinning on the CPU meanwhile")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--worker", choices=list(CONFIGS), help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -251,9 +261,11 @@ def main():
         timer = time_scanshade if args.worker == "scanshade" else time_mesa
         print(json.dumps(timer(args.frames, cases)))
         return
-    results = {"machine": machine(), "frames": args.frames, "rounds": args.rounds}
-    results.update(run_rounds(args.frames, args.rounds, args.goal))
-    print(f"machine: {results['machine']}\nmedian of {args.frames} frames, median over {args.rounds} rounds\n")
+    results = {"machine": machine(), "frames": args.frames, "rounds": args.rounds, "busy": args.busy}
+    results.update(run_rounds(args.frames, args.rounds, args.goal, args.busy))
+    results["load_average"] = os.getloadavg()[0]
+    print(f"machine: {results['machine']}\nmedian of {args.frames} frames, median over {args.rounds} rounds; "
+          f"{args.busy} spinning processes beside; load average {results['load_average']:.2f}\n")
     print(table(results, cases))
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))

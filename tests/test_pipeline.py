@@ -188,7 +188,7 @@ def test_phong_shading_kernel_normalizes_any_length():
     out = np.zeros((1, 3, 3), np.float32)
     call_variant(shade_pixels, 8, attr, np.zeros((1, 3), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
                  np.zeros((1, 3)), mat, lights, np.array([0.2, 0.2, 0.2]), ALL_FEATURES & ~LOCAL_VIEWER & ~REFLECTION,
-                 np.zeros(3), out)
+                 np.zeros(3, np.float32), out, 2)
     np.testing.assert_allclose(out[0, 1], out[0, 0], atol=1e-6)
     np.testing.assert_allclose(out[0, 2], out[0, 0], atol=1e-6)
     assert out[0, 0, 0] > 0.5
@@ -241,14 +241,14 @@ def test_two_sided_lighting_uses_the_back_material_inside():
             "render": {"width": 16, "height": 16, "shading": "gouraud"},
             "camera": {"eye": [0.0, 0.0, 0.0], "target": [0.0, 0.0, -1.0], "near": 0.01},
             "light_model": {"two_side": two_side},
-            "light": [{"position": [0.0, 0.0, 0.0, 1.0], "space": "eye"}],
+            "light": [{"position": [0.0, 0.0, 1.0, 0.0], "space": "eye"}],   # from behind the eye
             "object": [{"mesh": {"primitive": "sphere", "radius": 3.0},
                         "material": {"preset": "default", "diffuse": [1.0, 0.0, 0.0], "ambient": [0, 0, 0]},
                         "back_material": {"diffuse": [0.0, 0.0, 1.0], "ambient": [0, 0, 0]}}]}))
 
     one_sided = inside(False)
     two_sided = inside(True)
-    # One-sided: the front material and the outward normal, facing away from the light at the center.
+    # One-sided: the front material and the outward normal, facing away from the light and the eye.
     np.testing.assert_allclose(one_sided, 0.0, atol=1e-6)
     # Two-sided: the blue back material, normal flipped toward the light: n.s = 1 at the view's center.
     assert two_sided[8, 8, 2] > 0.99 and two_sided[..., 0].max() == 0.0

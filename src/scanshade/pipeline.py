@@ -21,10 +21,11 @@ from scanshade.geometry.vertex import object_geometry
 from scanshade.kernelargs import as_input
 from scanshade.raster import framebuffer
 from scanshade.raster.edges import window_coords
+from scanshade.raster.tasks import lanes
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import lighting
 from scanshade.shading.faces import paint_faces
-from scanshade.shading.lighting import light_vertices
+from scanshade.shading.lighting import light_vertices, vertex_blocks
 from scanshade.shading.pixels import shade_pixels
 from scanshade.shading import plan
 from scanshade.shading.plan import make_plan
@@ -135,7 +136,7 @@ class _Frame:
     def light(self, normals, points, material, colors):
         out = np.empty((len(normals), 3))
         call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material,
-                     colors, self.lights, self.ambient, self.features, out)
+                     colors, self.lights, self.ambient, self.features, out, lanes(vertex_blocks(len(normals))))
         return out
 
 
@@ -261,7 +262,7 @@ def _shade_phong(parts, frame, attr_buf, id_buf, color, stats):
     face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
     call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
                  np.vstack([p.face_normals for p in parts]), materials, frame.lights, frame.ambient,
-                 frame.features, _background_rgb(frame.scene), color)
+                 frame.features, _background_rgb(frame.scene), color, lanes(len(color)))
     stats.add("shade", t)
     return color
 

@@ -171,9 +171,11 @@ LIT_OBJ = ("[render]\nshading = 'phong'\n[[light]]\nposition = [1, 2, 3, 0]\n"
            "[[object]]\nmesh = { primitive = 'plane', size = 4 }\nrotate = [60, 0, 0]\n")
 EFFECTS = [
     pytest.param("[render]\nshadows = true\n[[light]]\ncast_shadows = true\nposition = [1, 2, 3, 0]\n"
+                 "ambient = [0.1, 0.1, 0.1]\n"
                  "[[object]]\nmesh = { primitive = 'plane', size = 4 }\nrotate = [60, 0, 0]\n"
                  "[[object]]\nscale = 0.4\ntranslate = [0, 0, 1]\n", "shadows of light 0", id="shadows"),
-    pytest.param(LIT_OBJ + "texture = 'stripes.png'\n", "textures on object 0", id="texture"),
+    pytest.param(LIT_OBJ.replace("[1, 2, 3, 0]", "[1, 2, 3, 1]") + "texture = 'stripes.png'\n",  # a local light
+                 "textures on object 0", id="texture"),
     pytest.param(LIT_OBJ + "material = { diffuse = [0.8, 0.8, 0.8, 0.5] }\n", "transparency of object 0",
                  id="diffuse-alpha"),
 ]

@@ -2,12 +2,13 @@
 
 import numpy as np
 import pytest
-from numba import njit
+import numba
+from numba import njit, prange
 
 from scanshade.kernelargs import as_input
 from scanshade.raster.edges import SUBPIXEL, snap, window_coords
-from scanshade.raster.framebuffer import spread, spread_step
 from scanshade.raster.scanline import BAND, bin_triangles, rasterize
+from scanshade.raster.tasks import lanes, take, task_counter
 
 # The right triangle of test_scanline.py, its corner on the center of pixel (1, 1).
 CORNER = [[1.5, 1.5], [5.5, 1.5], [1.5, 5.5]]
@@ -98,7 +99,7 @@ def test_binning_lists_every_triangle_per_band_in_submission_order(n_tris):
     height = 100
     ys = snap(rng.uniform(-20.0, 120.0, 300))
     tris = rng.integers(0, 300, (n_tris, 3)).astype(np.int64)
-    band_start, band_tris = bin_triangles(ys, tris, height)
+    band_start, band_tris = bin_triangles(as_input(ys, np.int64), as_input(tris, np.int64), height)   # as rasterize
     expected = reference_bins(ys, tris, height)
     assert len(band_start) == len(expected) + 1
     for b, want in enumerate(expected):
@@ -155,20 +156,33 @@ def test_clears_and_fills_reach_every_pixel_and_channel_of_any_width(width, imag
     assert (a[uncovered] == [-1.0, 2.0]).all()
 
 
-@njit(cache=True)
-def _spread_order(n):
-    step = spread_step(n)
-    return np.array([spread(i, n, step) for i in range(n)])
+@njit(cache=True, parallel=True)
+def _hand_out(n, n_lanes):
+    """Which lane took each of n tasks, how many each lane took, and the task that stopped each lane."""
+    counter = task_counter()
+    owner = np.full(n, -1, np.int64)
+    taken = np.zeros(n_lanes, np.int64)
+    stop = np.zeros(n_lanes, np.int64)
+    for lane in prange(n_lanes):
+        t = take(counter)
+        while t < n:
+            owner[t] = lane
+            taken[lane] += 1
+            t = take(counter)
+        stop[lane] = t
+    return owner, taken, stop
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 68, 240, 480, 720, 1080, 2160, 4096, 65520])
-def test_spread_deals_every_row_exactly_once_and_evenly(n):
-    order = _spread_order(n)
-    assert sorted(order.tolist()) == list(range(n))
-    if n >= 68:     # any quarter of the loop (one thread's share of 4) takes rows from all over the frame
-        for quarter in np.array_split(order, 4):
-            counts = np.histogram(quarter, bins=4, range=(0, n))[0]
-            assert counts.min() >= 0.8 * counts.max(), counts
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 68, 1080, 100_000])
+def test_the_lanes_take_every_task_exactly_once(n):
+    n_lanes = lanes(n)
+    assert n_lanes == max(1, min(numba.get_num_threads(), n))
+    owner, taken, stop = _hand_out(n, n_lanes)
+    assert taken.shape == (n_lanes,)
+    assert (owner >= 0).all() and (owner < n_lanes).all()
+    assert taken.sum() == n
+    np.testing.assert_array_equal(np.bincount(owner, minlength=n_lanes), taken)
+    assert sorted(stop.tolist()) == list(range(n, n + n_lanes))   # each lane took one past the last and stopped
 
 
 def test_a_buffer_of_the_wrong_shape_or_layout_is_refused_by_name():

@@ -9,7 +9,7 @@ from lightref import VIEW, random_light, random_material, reference_color
 from scanshade.scene.model import Light, Material
 from scanshade.shading import plan
 from scanshade.shading.variants import call_variant
-from scanshade.shading.lighting import light_vertices, pack_lights, pack_material
+from scanshade.shading.lighting import VERTEX_BLOCK, light_vertices, pack_lights, pack_material
 
 
 def kernel_colors(normals, points, mat, lights, view, global_ambient, local_viewer, phong_specular):
@@ -17,7 +17,7 @@ def kernel_colors(normals, points, mat, lights, view, global_ambient, local_view
     features = plan.ALL_FEATURES & ~(0 if local_viewer else plan.LOCAL_VIEWER) & ~(0 if phong_specular else plan.REFLECTION)
     out = np.empty((len(normals), 3))
     call_variant(light_vertices, 6, normals, points, pack_material(mat), np.zeros((0, 3)), pack_lights(lights, view),
-                 np.array(global_ambient, float), features, out)
+                 np.array(global_ambient, float), features, out, 2)
     return out
 
 
@@ -27,12 +27,13 @@ def kernel_colors(normals, points, mat, lights, view, global_ambient, local_view
 def test_random_points_match_numpy_reference(phong_specular, local_viewer, spot):
     rng = np.random.default_rng(7 + 2 * phong_specular + 4 * local_viewer + 8 * spot)
     spread = []
-    for _ in range(6):
+    for sample in range(6):
         lights = [random_light(rng, spot) for _ in range(int(rng.integers(1, 9)))]
         mat = random_material(rng)
-        normals = rng.normal(size=(200, 3))
+        n = 2 * VERTEX_BLOCK + 77 if sample == 0 else 200      # the first over three of the kernel's tasks
+        normals = rng.normal(size=(n, 3))
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-        points = rng.normal(size=(200, 3)) + [0, 0, -4]
+        points = rng.normal(size=(n, 3)) + [0, 0, -4]
         got = kernel_colors(normals, points, mat, lights, VIEW, (0.2, 0.1, 0.3), local_viewer, phong_specular)
         want = np.array([reference_color(n, p, mat, lights, VIEW, (0.2, 0.1, 0.3), local_viewer, phong_specular)
                          for n, p in zip(normals, points)])

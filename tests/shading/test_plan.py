@@ -77,7 +77,7 @@ IR_PROBE = textwrap.dedent("""
     lights = pack_lights([Light(position=(1.0, 1.0, 1.0, 0.0))], np.eye(4))
     for features in (0, plan.ALL_FEATURES):
         args = (np.ones((4, 3)), np.ones((4, 3)), pack_material(Material()), np.zeros((0, 3)), lights,
-                np.ones(3), features, np.empty((4, 3)))
+                np.ones(3), features, np.empty((4, 3)), 2)
         call_variant(light_vertices, 6, *args)
         sig = tuple(types.literal(a) if i == 6 else numba.typeof(a) for i, a in enumerate(args))
         ir = light_vertices.inspect_llvm(sig)

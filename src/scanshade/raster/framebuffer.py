@@ -47,8 +47,9 @@ def fill_color(out, rgb):
         fill_values(flat, y * row, (y + 1) * row, block)
 
 
-# A plain function, called once per kernel call ahead of its parallel loop: inlined there, a helper
-# with a loop once broke raster_bands (spread_step's note).
+# A plain function, called once per kernel call ahead of its parallel loop. Not inline="always":
+# inlined ahead of raster_bands' prange (Numba 0.68), a helper with a loop silently broke the kernel
+# (no fragment was drawn; tests/raster/test_buffers.py caught it).
 @njit(cache=True)
 def pixel_block(value, dtype):
     """One pixel's channels `value`, eight times over: what fill_values copies."""
@@ -91,35 +92,3 @@ def flip_rows(src, out):
         for x in range(src.shape[1]):
             for c in range(src.shape[2]):
                 out[height - 1 - y, x, c] = src[y, x, c]
-
-
-# Not inline="always": inlined ahead of raster_bands' prange (Numba 0.68), its loop silently broke the
-# kernel (no fragment was drawn; tests/raster/test_buffers.py caught it). Called once per kernel call.
-@njit(cache=True)
-def spread_step(n):
-    """The stride of spread for n rows: near n / golden ratio and coprime with n, so i -> i * step % n
-    visits every row once, and the rows of any stretch of i are scattered evenly over the frame."""
-    step = max(1, int(n * 0.6180339887498949))
-    while _gcd(step, n) != 1:
-        step += 1
-    return step
-
-
-@njit(cache=True)
-def _gcd(a, b):
-    while b != 0:
-        a, b = b, a % b
-    return a
-
-
-@njit(cache=True, inline="always")
-def spread(i, n, step):
-    """The row (or band) that iteration i of a parallel loop over n of them draws (step: spread_step(n)).
-
-    Numba hands each thread one contiguous range of iterations, and a
-    picture's work is seldom even from top to bottom (a teapot's lower half
-    covers 30 % more pixels than its upper half); dealt in this scattered
-    order, each thread gets rows from all over the frame. Which thread draws
-    a row never changes what is drawn in it.
-    """
-    return (np.int64(i) * step) % n   # a prange index is unsigned: unsigned times signed is a float in Numba

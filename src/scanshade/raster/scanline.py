@@ -66,7 +66,8 @@ from numba import njit, prange
 
 from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
-from scanshade.raster.framebuffer import fill_values, pixel_block, spread, spread_step
+from scanshade.raster.framebuffer import fill_values, pixel_block
+from scanshade.raster.tasks import lanes, take, task_counter
 
 BAND = 16
 _Z, _IW, _A = 0, 1, 2   # channel layout of the stepped quantities: depth, 1/w, attributes...
@@ -308,8 +309,9 @@ def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_fl
 
 @njit(cache=True, parallel=True)
 def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
-                 band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf):
-    """Every band in parallel; returns the number of fragments that passed the depth test.
+                 band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, n_lanes):
+    """Every band in parallel, on n_lanes lanes (raster/tasks.py); returns the number of fragments
+    that passed the depth test.
 
     A band first clears its rows of the buffers asked for: depth to 1,
     ids to -1, attributes to attr_clear (an empty attr_clear leaves them).
@@ -320,22 +322,24 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
     written = np.zeros(n_bands, np.int64)
     attr_block = pixel_block(attr_clear, attr_buf.dtype)
     attr_flat = attr_buf.reshape(attr_buf.size)
-    step = spread_step(n_bands)
-    for i in prange(n_bands):
-        b = spread(i, n_bands, step)
+    bands = task_counter()
+    for _ in prange(n_lanes):      # each lane takes bands as it comes free (raster/tasks.py)
         vals = np.empty((3, n_chan))
         gx = np.empty(n_chan)
         gy = np.empty(n_chan)
         row = np.empty(n_chan)
         lo = np.empty(n_chan)
         hi = np.empty(n_chan)
-        y0 = b * BAND
-        y1 = min(y0 + BAND, height)
-        _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
-        for j in range(band_start[b], band_start[b + 1]):
-            t = band_tris[j]
-            written[b] += _triangle(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
-                                    perspective, flip, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
+        b = take(bands)
+        while b < n_bands:
+            y0 = b * BAND
+            y1 = min(y0 + BAND, height)
+            _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
+            for j in range(band_start[b], band_start[b + 1]):
+                t = band_tris[j]
+                written[b] += _triangle(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
+                                        perspective, flip, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
+            b = take(bands)
     return written.sum()
 
 
@@ -372,5 +376,5 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     band_start, band_tris = bin_triangles(ys, tris, height)
     fragments = raster_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32), float(offset_factor), bool(perspective),
                              bool(image_rows), band_start, band_tris, clear_depth, clear_ids, attr_clear,
-                             depth, attr_buf, id_buf)
+                             depth, attr_buf, id_buf, lanes(len(band_start) - 1))
     return depth, attr_buf, id_buf, int(fragments)

@@ -33,7 +33,7 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from scanshade.raster.framebuffer import spread, spread_step
+from scanshade.raster.tasks import take, task_counter
 from scanshade.shading.lighting import (L_AMB, L_ATT, L_COS_CUTOFF, L_DIF, L_DIR, L_HAS_SPEC, L_IS_ATTEN,
                                         L_IS_SPOT, L_POS, L_SPE, L_SPOT_EXP, M_AMB, M_DIF, M_SHINE, M_SPE,
                                         _clamp01, unlit_part)
@@ -49,29 +49,34 @@ CHUNK = 256     # pixels a pass at most: a chunk's planes (30 KB) stay in the L1
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
-                 global_ambient, features, background, out):
+                 global_ambient, features, background, out, n_lanes):
     """Light every covered pixel from its interpolated normal and position; the rest get the background.
 
     attr_buf[y, x] holds (n, p) or (n, p, vertex color); the normal is
     renormalized here. A normal that interpolation cancelled (length 0)
     falls back to the face's own normal. Back faces (face_back) are lit with
     their material and the normal negated, as two-sided lighting says.
-    `features` is the plan's bits (shading/plan.py), compiled in as a constant.
+    `features` is the plan's bits (shading/plan.py), compiled in as a constant;
+    n_lanes: raster/tasks.lanes of the rows.
     """
     literally(features)
-    step = spread_step(id_buf.shape[0])
-    for i in prange(id_buf.shape[0]):
-        y = spread(i, id_buf.shape[0], step)
-        _shade_row(attr_buf[y], id_buf[y], face_material, face_back, face_normal, materials, lights,
-                   global_ambient, features, background, out[y])
+    height = id_buf.shape[0]
+    rows = task_counter()
+    for _ in prange(n_lanes):       # each lane takes rows as it comes free (raster/tasks.py)
+        planes = np.empty((PLANES, CHUNK))
+        y = take(rows)
+        while y < height:
+            _shade_row(planes, attr_buf[y], id_buf[y], face_material, face_back, face_normal, materials, lights,
+                       global_ambient, features, background, out[y])
+            y = take(rows)
 
 
 @njit(cache=True, error_model="numpy", fastmath=CONTRACT)
-def _shade_row(attrs, ids, face_material, face_back, face_normal, materials, lights,
+def _shade_row(row, attrs, ids, face_material, face_back, face_normal, materials, lights,
                global_ambient, features, background, out):
-    """One row, in chunks: runs of adjacent covered pixels of one material and side, CHUNK at most."""
+    """One row, in chunks: runs of adjacent covered pixels of one material and side, CHUNK at most;
+    row: the lane's planes, (PLANES, CHUNK)."""
     literally(features)
-    row = np.empty((PLANES, CHUNK))
     width = ids.shape[0]
     x = 0
     while x < width:

@@ -24,6 +24,7 @@ third slower, the teapot at 1920x1080 17.9 ms against 24.4 ms.
 
 from __future__ import annotations
 
+import gc
 import inspect
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -61,9 +62,30 @@ def _compiled(kernel, literal_index, args):
     signature = tuple(types.literal(int(a)) if i == literal_index else numba.typeof(a) for i, a in enumerate(args))
     compiled = kernel.overloads.get(signature)
     if compiled is None:
-        kernel.compile(signature)           # from the disk cache when it is there
+        with _collector_paused():
+            kernel.compile(signature)       # from the disk cache when it is there
         compiled = kernel.overloads[signature]
     return compiled
+
+
+class _collector_paused:
+    """Python's cyclic garbage collector off while a variant compiles.
+
+    A compile allocates hundreds of thousands of objects, most of which
+    outlive it (typing and IR caches), so the collector's passes keep
+    walking them; in a large process (a test session, a notebook) those
+    passes cost a fifth of a variant's compile time. The garbage left is
+    collected when the collector runs again.
+    """
+
+    def __enter__(self):
+        self.was_enabled = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        if self.was_enabled:
+            gc.enable()
+        return False
 
 
 def _is_laned(kernel) -> bool:

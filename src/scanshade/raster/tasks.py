@@ -1,0 +1,59 @@
+"""Work handed out as threads come free: a shared counter each thread takes the next task from.
+
+A `prange` over the rows (or bands) gives each thread one fixed range of
+them (Numba's static schedule). On a machine whose cores are shared with
+other work, one thread is then often slowed, and the frame waits for its
+range while the others sit idle. Here the parallel loop runs one iteration per thread (a lane), and
+each lane takes tasks from a counter, by an atomic add, until none are
+left: a slowed lane takes fewer, as OpenGL's llvmpipe hands out its tiles.
+
+Which lane draws a task never changes what is drawn in it: a task (a row
+of pixels, a band of rows) writes only its own pixels, computed the same
+way whoever takes it, so frames stay bit-identical for any thread count.
+
+Numba does not see the atomic add as a write to the counter: a kernel
+must not read the counter itself after its parallel loop (Numba may move
+the read ahead of the loop). What a lane needs to say, it writes to an
+array of its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import get_num_threads, njit, types
+from numba.extending import intrinsic
+
+
+@intrinsic
+def _fetch_add(typingctx, counter):
+    """counter[0] += 1, atomically; returns the value before the add."""
+    if not (isinstance(counter, types.Array) and counter.dtype == types.int64 and counter.ndim == 1):
+        return None
+
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        one = context.get_constant(types.int64, 1)
+        return builder.atomic_rmw("add", array.data, one, "monotonic")
+
+    return types.int64(counter), codegen
+
+
+@njit(cache=True)
+def task_counter():
+    """A fresh counter: the first task taken from it is 0."""
+    return np.zeros(1, np.int64)
+
+
+@njit(cache=True)
+def take(counter):
+    """The next task of counter's (0, 1, 2, ...), never the same one twice, whichever lane asks."""
+    return _fetch_add(counter)
+
+
+def lanes(n_tasks: int) -> int:
+    """How many lanes a parallel loop over n_tasks runs: one per thread, no more than tasks.
+
+    Asked in Python and passed to the kernel: a kernel that asked Numba
+    for its thread count itself could not be cached on disk.
+    """
+    return max(1, min(get_num_threads(), n_tasks))
