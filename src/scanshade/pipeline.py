@@ -21,8 +21,8 @@ from scanshade.geometry.vertex import object_geometry
 from scanshade.kernelargs import as_input
 from scanshade.raster import framebuffer
 from scanshade.raster.edges import window_coords
-from scanshade.raster.tasks import lanes
 from scanshade.raster.scanline import rasterize
+from scanshade.raster.tasks import lanes
 from scanshade.shading import lighting
 from scanshade.shading.faces import paint_faces
 from scanshade.shading.lighting import light_vertices, vertex_blocks

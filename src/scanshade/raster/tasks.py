@@ -3,9 +3,11 @@
 A `prange` over the rows (or bands) gives each thread one fixed range of
 them (Numba's static schedule). On a machine whose cores are shared with
 other work, one thread is then often slowed, and the frame waits for its
-range while the others sit idle. Here the parallel loop runs one iteration per thread (a lane), and
-each lane takes tasks from a counter, by an atomic add, until none are
-left: a slowed lane takes fewer, as OpenGL's llvmpipe hands out its tiles.
+range while the others sit idle. Here the parallel loop runs one
+iteration per thread (a lane), and each lane takes tasks from a counter,
+by an atomic add, until none are left: a slowed lane takes fewer, as
+OpenGL's llvmpipe hands out its tiles. The rasterizer's bands, Phong's
+rows and the vertex lighting's blocks are handed out this way.
 
 Which lane draws a task never changes what is drawn in it: a task (a row
 of pixels, a band of rows) writes only its own pixels, computed the same
