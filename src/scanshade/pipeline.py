@@ -22,10 +22,10 @@ from scanshade.kernelargs import as_input
 from scanshade.raster import framebuffer
 from scanshade.raster.edges import window_coords
 from scanshade.raster.scanline import rasterize
-from scanshade.raster.tasks import lanes
+from scanshade.raster.tasks import blocks, lanes
 from scanshade.shading import lighting
 from scanshade.shading.faces import paint_faces
-from scanshade.shading.lighting import light_vertices, vertex_blocks
+from scanshade.shading.lighting import VERTICES_PER_TASK, light_vertices
 from scanshade.shading.pixels import shade_pixels
 from scanshade.shading import plan
 from scanshade.shading.plan import make_plan
@@ -136,7 +136,8 @@ class _Frame:
     def light(self, normals, points, material, colors):
         out = np.empty((len(normals), 3))
         call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material,
-                     colors, self.lights, self.ambient, self.features, out, lanes(vertex_blocks(len(normals))))
+                     colors, self.lights, self.ambient, self.features, out,
+                     lanes(blocks(len(normals), VERTICES_PER_TASK)))
         return out
 
 

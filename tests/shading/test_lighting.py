@@ -9,7 +9,7 @@ from lightref import VIEW, random_light, random_material, reference_color
 from scanshade.scene.model import Light, Material
 from scanshade.shading import plan
 from scanshade.shading.variants import call_variant
-from scanshade.shading.lighting import VERTEX_BLOCK, light_vertices, pack_lights, pack_material
+from scanshade.shading.lighting import VERTICES_PER_TASK, light_vertices, pack_lights, pack_material
 
 
 def kernel_colors(normals, points, mat, lights, view, global_ambient, local_viewer, phong_specular):
@@ -30,7 +30,7 @@ def test_random_points_match_numpy_reference(phong_specular, local_viewer, spot)
     for sample in range(6):
         lights = [random_light(rng, spot) for _ in range(int(rng.integers(1, 9)))]
         mat = random_material(rng)
-        n = 2 * VERTEX_BLOCK + 77 if sample == 0 else 200      # the first over three of the kernel's tasks
+        n = 2 * VERTICES_PER_TASK + 77 if sample == 0 else 200      # the first over three of the kernel's tasks
         normals = rng.normal(size=(n, 3))
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         points = rng.normal(size=(n, 3)) + [0, 0, -4]

@@ -31,8 +31,8 @@ import numpy as np
 from scanshade.errors import ScanshadeError
 from scanshade.geometry import transform
 from scanshade.geometry.primitives import teapot, teapot_control_patches
-from scanshade.raster.tasks import lanes
-from scanshade.shading.lighting import M_EMI, light_vertices, pack_lights, pack_material, vertex_blocks
+from scanshade.raster.tasks import blocks, lanes
+from scanshade.shading.lighting import M_EMI, VERTICES_PER_TASK, light_vertices, pack_lights, pack_material
 from scanshade.shading.plan import make_plan
 from scanshade.shading.variants import call_variant
 
@@ -574,7 +574,7 @@ def _light(scene, rays: RaySetup, normals, points, material, colors):
     call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material, colors,
                  pack_lights(scene.lights, rays.view),
                  np.asarray(scene.light_model.ambient, dtype=np.float64), make_plan(scene).features, out,
-                 lanes(vertex_blocks(len(normals))))
+                 lanes(blocks(len(normals), VERTICES_PER_TASK)))
     return out
 
 

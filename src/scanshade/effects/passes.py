@@ -45,7 +45,8 @@ from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
 from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY
-from scanshade.shading.terms import (FRAGMENT_BLOCK, VERTEX_BLOCK, blocks, combine_terms, light_vertex_terms,
+from scanshade.raster.tasks import blocks
+from scanshade.shading.terms import (FRAGMENT_BLOCK, VERTEX_BLOCK, combine_terms, light_vertex_terms,
                                     no_visibility, shade_fragments, term_layout)
 from scanshade.shading.variants import call_variant
 

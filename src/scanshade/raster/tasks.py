@@ -52,6 +52,11 @@ def take(counter):
     return _fetch_add(counter)
 
 
+def blocks(n: int, size: int) -> int:
+    """How many blocks of `size` cover n items: the tasks of a kernel that takes them a block at a time."""
+    return -(-n // size)
+
+
 def lanes(n_tasks: int) -> int:
     """How many lanes a parallel loop over n_tasks runs: one per thread, no more than tasks.
 

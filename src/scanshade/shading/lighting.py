@@ -33,7 +33,7 @@ from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT
 # Packed light row
 L_POS, L_AMB, L_DIF, L_SPE, L_DIR = 0, 4, 7, 10, 13
 L_COS_CUTOFF, L_SPOT_EXP, L_ATT, L_IS_SPOT, L_IS_ATTEN, L_HAS_SPEC = 16, 17, 18, 21, 22, 23
-VERTEX_BLOCK = 1024     # vertices a task of light_vertices
+VERTICES_PER_TASK = 1024    # a task of light_vertices
 LIGHT_WIDTH = 24
 # Packed material row
 M_AMB, M_DIF, M_SPE, M_EMI, M_SHINE, M_ALPHA = 0, 3, 6, 9, 12, 13
@@ -235,25 +235,20 @@ def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambien
     vertex_colors: (V, 3) colors replacing the material's ambient and
     diffuse, or a (0, 3) array for the material's own. `features` is the
     plan's bits (shading/plan.py), compiled in as a constant. The lanes
-    (n_lanes: raster/tasks.lanes of vertex_blocks) take blocks of
-    VERTEX_BLOCK vertices as they come free.
+    (n_lanes: raster/tasks.lanes of the tasks) take tasks of
+    VERTICES_PER_TASK vertices as they come free.
     """
     literally(features)
     use_colors = vertex_colors.shape[0] > 0
     n = normals.shape[0]
-    blocks = task_counter()
+    tasks = task_counter()
     for _ in prange(n_lanes):
-        start = take(blocks) * VERTEX_BLOCK
+        start = take(tasks) * VERTICES_PER_TASK
         while start < n:
-            for v in range(start, min(start + VERTEX_BLOCK, n)):
+            for v in range(start, min(start + VERTICES_PER_TASK, n)):
                 ar, ag, ab, dr, dg, db = material_colors(vertex_colors, v, 0, use_colors, mat)
                 out[v, 0], out[v, 1], out[v, 2] = light_point(
                     normals[v, 0], normals[v, 1], normals[v, 2],
                     positions[v, 0], positions[v, 1], positions[v, 2],
                     mat, ar, ag, ab, dr, dg, db, lights, global_ambient, features)
-            start = take(blocks) * VERTEX_BLOCK
-
-
-def vertex_blocks(n_vertices: int) -> int:
-    """How many tasks light_vertices cuts n_vertices into."""
-    return -(-n_vertices // VERTEX_BLOCK)
+            start = take(tasks) * VERTICES_PER_TASK

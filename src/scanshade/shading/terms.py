@@ -45,11 +45,6 @@ VERTEX_BLOCK = 2048     # vertices per block of a lane
 FRAGMENT_BLOCK = 4096   # fragments per block of a lane
 
 
-def blocks(n: int, size: int) -> int:
-    """How many blocks of `size` cover n items: the `work` of a laned kernel call."""
-    return -(-n // size)
-
-
 @njit(cache=True, error_model="numpy", inline="always")
 def _clamp01(x):
     return min(max(x, 0.0), 1.0)
