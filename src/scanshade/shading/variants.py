@@ -20,6 +20,10 @@ them anew: a serial kernel compiles in about 40 % of the time of a
 variant. The plain path's lighting keeps `parallel=True`: run in lanes
 beside Numba's own (OpenMP) threads, its Phong frames measured about a
 third slower, the teapot at 1920x1080 17.9 ms against 24.4 ms.
+
+Compiling: on a thread of its own (_on_compile_thread), at the same
+shallow call depth whoever asks, so that a variant compiles as fast from
+a test or a notebook as from a script.
 """
 
 from __future__ import annotations
@@ -62,10 +66,38 @@ def _compiled(kernel, literal_index, args):
     signature = tuple(types.literal(int(a)) if i == literal_index else numba.typeof(a) for i, a in enumerate(args))
     compiled = kernel.overloads.get(signature)
     if compiled is None:
-        with _collector_paused():
-            kernel.compile(signature)       # from the disk cache when it is there
+        _on_compile_thread(kernel.compile, signature)      # from the disk cache when it is there
         compiled = kernel.overloads[signature]
     return compiled
+
+
+def _on_compile_thread(compile, signature):
+    """compile(signature) on a fresh thread, the collector paused; its error is raised here.
+
+    CPython keeps a thread's frames in chunks of 16 KB: a call whose frame
+    does not fit in the current chunk gets a new one, mapped on the call
+    and unmapped on its return. Which of the compiler's calls land on a
+    chunk boundary depends on how deep its caller already is, and when one
+    in a hot loop does, every pass maps and unmaps 16 KB. Called from a
+    test in pytest (about 30 frames down), two Phong variants made 388,000
+    such munmap calls and the second compiled in 4.4 s; on a fresh thread,
+    17,000 calls and 3.0 s. A fresh thread starts at the same shallow
+    depth whoever calls.
+    """
+    failure = []
+
+    def run():
+        try:
+            with _collector_paused():
+                compile(signature)
+        except BaseException as error:     # raised again on the caller's thread
+            failure.append(error)
+
+    worker = threading.Thread(target=run, name="scanshade-compile", daemon=True)
+    worker.start()
+    worker.join()
+    if failure:
+        raise failure[0]
 
 
 class _collector_paused:

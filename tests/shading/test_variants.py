@@ -1,0 +1,58 @@
+"""Calling kernels through shading/variants.py: compiled on a thread of their own, errors raised to the caller."""
+
+import threading
+
+import numba
+import numpy as np
+import pytest
+from numba import literally, njit
+from numba.core import event
+
+from scanshade.shading.variants import call_variant, compiled_variants
+
+
+# Not cached: every test process compiles them, so the compile itself can be watched.
+@njit
+def _scaled(values, factor):
+    literally(factor)
+    return values.sum() * factor
+
+
+@njit
+def _ill_typed(values, factor):
+    literally(factor)
+    return values + "not a number"
+
+
+class _CompileThreads(event.Listener):
+    def __init__(self):
+        self.names = []
+
+    def on_start(self, ev):
+        self.names.append(threading.current_thread().name)
+
+    def on_end(self, ev):
+        pass
+
+
+def _watched(call):
+    listener = _CompileThreads()
+    with event.install_listener("numba:compile", listener):
+        result = call()
+    return result, listener.names
+
+
+def test_a_variant_compiles_on_the_compile_thread_and_returns_its_value():
+    values = np.arange(5.0)
+    result, threads = _watched(lambda: call_variant(_scaled, 1, values, 3))
+    assert result == 30.0
+    assert threads and set(threads) == {"scanshade-compile"}
+    assert threading.current_thread().name not in threads
+    assert compiled_variants(_scaled) == [3]
+    again, threads = _watched(lambda: call_variant(_scaled, 1, values, 3))
+    assert again == 30.0 and threads == []      # compiled once, then called directly
+
+
+def test_a_failed_compile_raises_on_the_callers_thread():
+    with pytest.raises(numba.TypingError, match="not a number"):
+        call_variant(_ill_typed, 1, np.arange(3.0), 2)
