@@ -66,13 +66,13 @@ def _compiled(kernel, literal_index, args):
     signature = tuple(types.literal(int(a)) if i == literal_index else numba.typeof(a) for i, a in enumerate(args))
     compiled = kernel.overloads.get(signature)
     if compiled is None:
-        _on_compile_thread(kernel.compile, signature)      # from the disk cache when it is there
+        _on_compile_thread(kernel, signature)      # from the disk cache when it is there
         compiled = kernel.overloads[signature]
     return compiled
 
 
-def _on_compile_thread(compile, signature):
-    """compile(signature) on a fresh thread, the collector paused; its error is raised here.
+def _on_compile_thread(kernel, signature):
+    """kernel.compile(signature) on a fresh thread, the collector paused; its error is raised here.
 
     CPython keeps a thread's frames in chunks of 16 KB: a call whose frame
     does not fit in the current chunk gets a new one, mapped on the call
@@ -89,7 +89,7 @@ def _on_compile_thread(compile, signature):
     def run():
         try:
             with _collector_paused():
-                compile(signature)
+                kernel.compile(signature)
         except BaseException as error:     # raised again on the caller's thread
             failure.append(error)
 
