@@ -22,10 +22,10 @@ from scanshade.kernelargs import as_input
 from scanshade.raster import framebuffer
 from scanshade.raster.edges import window_coords
 from scanshade.raster.scanline import rasterize
-from scanshade.raster.tasks import blocks, lanes
+from scanshade.raster.tasks import lanes
 from scanshade.shading import lighting
 from scanshade.shading.faces import paint_faces
-from scanshade.shading.lighting import VERTICES_PER_TASK, light_vertices
+from scanshade.shading.lighting import lit_vertices
 from scanshade.shading.pixels import shade_pixels
 from scanshade.shading import plan
 from scanshade.shading.plan import make_plan
@@ -134,11 +134,7 @@ class _Frame:
             self.features = (features & ~plan.CHOICES) | plan.scene_choices(scene)
 
     def light(self, normals, points, material, colors):
-        out = np.empty((len(normals), 3))
-        call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material,
-                     colors, self.lights, self.ambient, self.features, out,
-                     lanes(blocks(len(normals), VERTICES_PER_TASK)))
-        return out
+        return lit_vertices(normals, points, material, colors, self.lights, self.ambient, self.features)
 
 
 def _gouraud(part: _Part, frame: _Frame):

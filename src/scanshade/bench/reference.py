@@ -31,10 +31,8 @@ import numpy as np
 from scanshade.errors import ScanshadeError
 from scanshade.geometry import transform
 from scanshade.geometry.primitives import teapot, teapot_control_patches
-from scanshade.raster.tasks import blocks, lanes
-from scanshade.shading.lighting import M_EMI, VERTICES_PER_TASK, light_vertices, pack_lights, pack_material
+from scanshade.shading.lighting import M_EMI, lit_vertices, pack_lights, pack_material
 from scanshade.shading.plan import make_plan
-from scanshade.shading.variants import call_variant
 
 EXACT_PRIMITIVES = ("sphere", "plane", "torus", "teapot")
 
@@ -570,12 +568,8 @@ def _first_visible(scene, rays: RaySetup, s, normals) -> _Hits:
 
 def _light(scene, rays: RaySetup, normals, points, material, colors):
     """light_vertices, called as the pipeline calls it: the same kernel, the same plan of terms."""
-    out = np.empty((len(normals), 3))
-    call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material, colors,
-                 pack_lights(scene.lights, rays.view),
-                 np.asarray(scene.light_model.ambient, dtype=np.float64), make_plan(scene).features, out,
-                 lanes(blocks(len(normals), VERTICES_PER_TASK)))
-    return out
+    return lit_vertices(normals, points, material, colors, pack_lights(scene.lights, rays.view),
+                        np.asarray(scene.light_model.ambient, dtype=np.float64), make_plan(scene).features)
 
 
 def _shade(scene, rays: RaySetup, hits: _Hits):

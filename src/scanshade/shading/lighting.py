@@ -26,9 +26,10 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from scanshade.raster.tasks import take, task_counter
+from scanshade.raster.tasks import blocks, lanes, take, task_counter
 from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT_AMBIENT, LOCAL_LIGHTS,
                                     LOCAL_VIEWER, REFLECTION, SPECULAR, SPOT)
+from scanshade.shading.variants import call_variant
 
 # Packed light row
 L_POS, L_AMB, L_DIF, L_SPE, L_DIR = 0, 4, 7, 10, 13
@@ -252,3 +253,12 @@ def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambien
                     positions[v, 0], positions[v, 1], positions[v, 2],
                     mat, ar, ag, ab, dr, dg, db, lights, global_ambient, features)
             start = take(tasks) * VERTICES_PER_TASK
+
+
+def lit_vertices(normals, points, material, colors, lights, global_ambient, features) -> np.ndarray:
+    """The clamped color at every vertex, (V, 3): light_vertices' variant for `features`, on as
+    many lanes as its tasks of VERTICES_PER_TASK vertices need."""
+    out = np.empty((len(normals), 3))
+    call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material, colors,
+                 lights, global_ambient, features, out, lanes(blocks(len(normals), VERTICES_PER_TASK)))
+    return out

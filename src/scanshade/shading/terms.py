@@ -30,8 +30,8 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_SHINE, M_SPE, _specular_factor,
-                                        _to_light, material_colors, pixel_normal, unlit_part)
+from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_SHINE, M_SPE, _clamp01,
+                                        _specular_factor, _to_light, material_colors, pixel_normal, unlit_part)
 from scanshade.shading.plan import (ATTENUATION, LIGHT_AMBIENT, LOCAL_VIEWER,
                                     SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, TEXTURE)
 
@@ -43,11 +43,6 @@ TERM_CAP = 1e30
 # two to three times as long to compile. The plain path keeps parallel=True: its launch is faster.
 VERTEX_BLOCK = 2048     # vertices per block of a lane
 FRAGMENT_BLOCK = 4096   # fragments per block of a lane
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _clamp01(x):
-    return min(max(x, 0.0), 1.0)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -32,6 +32,7 @@ import gc
 import inspect
 import threading
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 
 import numba
 from numba.core import types
@@ -100,7 +101,8 @@ def _on_compile_thread(kernel, signature):
         raise failure[0]
 
 
-class _collector_paused:
+@contextmanager
+def _collector_paused():
     """Python's cyclic garbage collector off while a variant compiles.
 
     A compile allocates hundreds of thousands of objects, most of which
@@ -109,15 +111,13 @@ class _collector_paused:
     passes cost a fifth of a variant's compile time. The garbage left is
     collected when the collector runs again.
     """
-
-    def __enter__(self):
-        self.was_enabled = gc.isenabled()
-        gc.disable()
-
-    def __exit__(self, *exc):
-        if self.was_enabled:
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
             gc.enable()
-        return False
 
 
 def _is_laned(kernel) -> bool:
