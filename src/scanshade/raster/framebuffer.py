@@ -67,7 +67,10 @@ def fill_values(flat, begin, end, block):
     the loop is wide vector stores; pixel by pixel and channel by channel,
     it would be K scalar stores a pixel. Flat indices, not a row's view:
     inside a parallel loop Numba may hoist a view out of the branch that
-    guards it.
+    guards it. The indices are unsigned: a signed one is wrapped if
+    negative (Python's a[-1]), a select on every store that kept LLVM from
+    vectorizing the loop (a 1920x1080 RGB frame filled in 2.5 ms, 0.9 ms
+    unsigned).
     """
     size = block.shape[0]
     if size == 0:       # no channels: nothing to fill (and no step to take)
@@ -76,11 +79,11 @@ def fill_values(flat, begin, end, block):
     i = begin
     while i + size <= end:
         for j in range(size):
-            flat[i + j] = block[j]
+            flat[np.uint64(i + j)] = block[j]
         i += size
     while i < end:      # the last pixels, fewer than eight
         for j in range(k):
-            flat[i + j] = block[j]
+            flat[np.uint64(i + j)] = block[j]
         i += k
 
 

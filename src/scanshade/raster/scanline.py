@@ -191,16 +191,20 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tr
     """
     k_attr = attr_buf.shape[2]
     written = 0
+    # Unsigned indices: Numba wraps a negative signed index (Python's a[-1]) with a compare
+    # and a select on every access; x and y here are never negative.
+    row_y = np.uint64(y)
     for x in range(x_begin, x_end):
         k = x - x_first
+        at = np.uint64(x)
         z = np.float32(min(max(row[_Z] + k * gx[_Z], lo[_Z]), hi[_Z]) + z_offset)
-        if z < depth[y, x]:
-            depth[y, x] = z
-            id_buf[y, x] = tri_id
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
             scale = 1.0 / min(max(row[_IW] + k * gx[_IW], lo[_IW]), hi[_IW]) if perspective else 1.0
             for c in range(k_attr):
                 value = (row[_A + c] + k * gx[_A + c]) * scale
-                attr_buf[y, x, c] = min(max(value, lo[_A + c]), hi[_A + c])
+                attr_buf[row_y, at, np.uint64(c)] = min(max(value, lo[_A + c]), hi[_A + c])
             written += 1
     return written
 
@@ -215,16 +219,18 @@ def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth,
     lo0, lo1, lo2 = lo[_A], lo[_A + 1], lo[_A + 2]
     hi0, hi1, hi2 = hi[_A], hi[_A + 1], hi[_A + 2]
     written = 0
+    row_y = np.uint64(y)    # unsigned indices, as in _span
     for x in range(x_begin, x_end):
         k = x - x_first
+        at = np.uint64(x)
         z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
-        if z < depth[y, x]:
-            depth[y, x] = z
-            id_buf[y, x] = tri_id
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
             scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
-            attr_buf[y, x, 0] = min(max((a0 + k * d0) * scale, lo0), hi0)
-            attr_buf[y, x, 1] = min(max((a1 + k * d1) * scale, lo1), hi1)
-            attr_buf[y, x, 2] = min(max((a2 + k * d2) * scale, lo2), hi2)
+            attr_buf[row_y, at, np.uint64(0)] = min(max((a0 + k * d0) * scale, lo0), hi0)
+            attr_buf[row_y, at, np.uint64(1)] = min(max((a1 + k * d1) * scale, lo1), hi1)
+            attr_buf[row_y, at, np.uint64(2)] = min(max((a2 + k * d2) * scale, lo2), hi2)
             written += 1
     return written
 
