@@ -226,11 +226,13 @@ def _background(scene) -> np.ndarray:
     return frame
 
 
-def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, clear_attrs=0.0, image_rows=True):
+def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, clear_attrs=0.0, image_rows=True,
+          planar=False):
     """Clip, set up and rasterize the items into this thread's scratch depth and id buffers.
 
     The buffers come back in image rows (row 0 at the top), or window rows;
-    attr_buf is the given one, or scratch too.
+    attr_buf is the given one, or scratch too (in row planes with `planar`:
+    raster/scanline.py, rasterize).
     """
     r = scene.render
     pos, attrs, faces = _concat(items)
@@ -242,12 +244,15 @@ def _fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None,
     stats.clipped_triangles += len(tris)
     shape = (r.height, r.width)
     if attr_buf is None:
-        attr_buf = framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32)
+        if planar:
+            attr_buf = framebuffer.scratch("attr_planes", (r.height, attrs.shape[1], r.width), np.float32)
+        else:
+            attr_buf = framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32)
     depth, attr_buf, id_buf, fragments = rasterize(
         xs, ys, zs, iws, attrs, tris, src.astype(np.int32), width=r.width, height=r.height,
         perspective=perspective, offset_factor=offset_factor, attr_buf=attr_buf,
         depth=framebuffer.scratch("depth", shape, np.float32), id_buf=framebuffer.scratch("ids", shape, np.int32),
-        clear=True, clear_attrs=clear_attrs, image_rows=image_rows)
+        clear=True, clear_attrs=clear_attrs, image_rows=image_rows, planar=planar)
     stats.add("raster", t)
     stats.fragments += fragments
     return depth, attr_buf, id_buf
@@ -288,7 +293,7 @@ def _lit_or_unlit(mode, parts, scene, view, features, stats, color):
     if mode == "phong":
         items = [(p.clip, _phong_attributes(p), p.faces) for p in parts]
         stats.add("shade", t)
-        _, attr_buf, id_buf = _fill(items, scene, stats, perspective=perspective, clear_attrs=None)
+        _, attr_buf, id_buf = _fill(items, scene, stats, perspective=perspective, clear_attrs=None, planar=True)
         return _shade_phong(parts, frame, attr_buf, id_buf, color, stats), True
     colors = [_flat_colors(p, frame) if mode == "flat" else _unlit_colors(p) for p in parts]
     face_colors = np.vstack(colors) if colors else np.zeros((0, 3))

@@ -191,3 +191,14 @@ def test_a_buffer_of_the_wrong_shape_or_layout_is_refused_by_name():
     for buf in (wrong, strided):
         with pytest.raises(ValueError, match=r"attr_buf must be a C-contiguous array of shape \(7, 7, 1\)"):
             corner(attr_buf=buf)
+
+
+def test_row_planes_are_not_cleared_and_their_shape_is_checked():
+    with pytest.raises(ValueError, match="planar attribute buffers are not cleared: pass clear_attrs=None"):
+        corner(planar=True)
+    with pytest.raises(ValueError, match=r"attr_buf must be a C-contiguous array of shape \(7, 1, 7\)"):
+        corner(planar=True, clear_attrs=None, attr_buf=np.zeros((7, 7, 1), np.float32))
+    _, planes, ids, frags = corner(planar=True, clear_attrs=None, image_rows=True)
+    assert frags == 10
+    np.testing.assert_array_equal(ids >= 0, CORNER_MASK_TOP_FIRST)
+    np.testing.assert_allclose(planes[5, 0, 1:5], [0.0, 0.25, 0.5, 0.75], atol=1e-7)   # as in the interleaved

@@ -79,6 +79,32 @@ def test_gouraud_colors_and_depth_match_barycentric_interpolation(perspective):
     assert checked > 2000
 
 
+
+@pytest.mark.parametrize("channels", [6, 9])     # Phong's normal and position; with vertex colors
+def test_row_planes_hold_the_barycentric_interpolation_of_every_channel(channels):
+    from scanshade.raster.edges import snap
+    from scanshade.raster.scanline import rasterize
+
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(12):
+        pts, z, w, _ = random_triangle_with_attributes(rng)
+        values = rng.uniform(-2.0, 2.0, size=(3, channels))
+        fixed = snap(pts)
+        args = (fixed[:, 0], fixed[:, 1], z, 1.0 / w, values, np.array([[0, 1, 2]]), np.array([0], np.int32))
+        depth, planes, ids, _ = rasterize(*args, width=48, height=40, planar=True, clear_attrs=None)
+        assert planes.shape == (40, channels, 48)
+        mask = ids >= 0
+        weights = barycentric(fixed, 48, 40)[mask] / w
+        expected = (weights @ values) / weights.sum(axis=1, keepdims=True)
+        np.testing.assert_allclose(planes.transpose(0, 2, 1)[mask], expected, atol=1e-4, rtol=0)
+        # the same values as the interleaved layout, to the bit: only where they are kept differs
+        _, interleaved, ids2, _ = rasterize(*args, width=48, height=40)
+        np.testing.assert_array_equal(ids2, ids)
+        np.testing.assert_array_equal(planes.transpose(0, 2, 1)[mask], interleaved[mask])
+        checked += mask.sum()
+    assert checked > 1000
+
 def test_perspective_and_screen_interpolation_really_differ():
     pts = [[2.0, 2.0], [46.0, 4.0], [10.0, 38.0]]
     colors = np.eye(3)

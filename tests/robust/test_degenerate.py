@@ -132,7 +132,7 @@ def test_normals_that_cancel_fall_back_to_the_face_normal():
     attr[0, :, 3:] = [0.0, 0.0, -3.0]
     face_normal = np.array([[0.0, 0.0, 1.0]])
     out = np.full((1, 4, 3), np.nan, np.float32)
-    call_lighting(shade_pixels, attr, np.zeros((1, 4), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
+    call_lighting(shade_pixels, attr.transpose(0, 2, 1).copy(), np.zeros((1, 4), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
                   face_normal, mat, lights, np.array([0.2, 0.2, 0.2]), general_features(), np.zeros(3, np.float32),
                   out, 2)
     assert_finite_in_range(out, 0.0, 1.0)

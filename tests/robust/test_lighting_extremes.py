@@ -50,7 +50,7 @@ def pixel_kernel(normals, points, material, lights, global_ambient):
     attrs = np.zeros((1, n, 6), np.float32)
     attrs[0, :, :3], attrs[0, :, 3:] = normals, points
     out = np.full((1, n, 3), np.nan, np.float32)
-    call_lighting(shade_pixels, attrs, np.zeros((1, n), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
+    call_lighting(shade_pixels, attrs.transpose(0, 2, 1).copy(), np.zeros((1, n), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
                   normals[:1].copy(), pack_material(material)[None, :], pack_lights(lights, np.eye(4)),
                   np.asarray(global_ambient, float), general_features(), np.zeros(3, np.float32), out, 2)
     assert_finite_in_range(out, 0.0, 1.0)

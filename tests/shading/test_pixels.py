@@ -69,7 +69,7 @@ def test_random_pixels_match_numpy_reference(local_viewer, phong_specular, color
         attrs, ids, face_normal = frame(rng, 2 * CHUNK + 77, colors)
         face_material = np.arange(3) * 2 + back
         out = np.full((1, ids.shape[1], 3), np.nan, np.float32)     # as frames are: float32
-        call_variant(shade_pixels, 8, attrs, ids, face_material, back, face_normal,
+        call_variant(shade_pixels, 8, attrs.transpose(0, 2, 1).copy(), ids, face_material, back, face_normal,
                      np.vstack([pack_material(m) for m in mats]), pack_lights(lights, VIEW), np.array(ambient),
                      features, BACKGROUND, out, 2)
         want = expected(attrs, ids, face_normal, back, mats, lights, ambient, local_viewer, phong_specular)
@@ -90,7 +90,7 @@ SIMD_PROBE = textwrap.dedent("""
     # the teapot's plan: a local light, a highlight, the global ambient
     features = plan.LOCAL_LIGHTS | plan.SPECULAR | plan.GLOBAL_AMBIENT
     lights = pack_lights([Light(position=(0.0, 0.0, 3.0, 1.0), space="eye")], np.eye(4))
-    args = (np.zeros((2, 8, 6), np.float32), np.zeros((2, 8), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
+    args = (np.zeros((2, 6, 8), np.float32), np.zeros((2, 8), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
             np.zeros((1, 3)), pack_material(Material(specular=(1.0, 1.0, 1.0)))[None, :], lights, np.ones(3),
             features, np.ones(3, np.float32), np.empty((2, 8, 3), np.float32), 2)
     ir = _compiled(shade_pixels, 8, args).library.get_llvm_str()

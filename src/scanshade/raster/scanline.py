@@ -210,6 +210,62 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tr
 
 
 @njit(cache=True, inline="always")
+def _span_planes(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
+                 depth, attr_buf, id_buf):
+    """_span into row planes, attr_buf[y, c, x] (rasterize's `planar`), for Phong's six channels
+    (normal, eye position) with every constant in a register; other counts take _span_planes_k."""
+    if attr_buf.shape[1] != 6:
+        return _span_planes_k(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
+                              depth, attr_buf, id_buf)
+    z0, dz, zlo, zhi = row[_Z], gx[_Z], lo[_Z], hi[_Z]
+    w0, dw, wlo, whi = row[_IW], gx[_IW], lo[_IW], hi[_IW]
+    a0, a1, a2, a3, a4, a5 = row[_A], row[_A + 1], row[_A + 2], row[_A + 3], row[_A + 4], row[_A + 5]
+    d0, d1, d2, d3, d4, d5 = gx[_A], gx[_A + 1], gx[_A + 2], gx[_A + 3], gx[_A + 4], gx[_A + 5]
+    l0, l1, l2, l3, l4, l5 = lo[_A], lo[_A + 1], lo[_A + 2], lo[_A + 3], lo[_A + 4], lo[_A + 5]
+    h0, h1, h2, h3, h4, h5 = hi[_A], hi[_A + 1], hi[_A + 2], hi[_A + 3], hi[_A + 4], hi[_A + 5]
+    written = 0
+    row_y = np.uint64(y)    # unsigned indices, as in _span
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        at = np.uint64(x)
+        z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
+            scale = 1.0 / min(max(w0 + k * dw, wlo), whi) if perspective else 1.0
+            attr_buf[row_y, np.uint64(0), at] = min(max((a0 + k * d0) * scale, l0), h0)
+            attr_buf[row_y, np.uint64(1), at] = min(max((a1 + k * d1) * scale, l1), h1)
+            attr_buf[row_y, np.uint64(2), at] = min(max((a2 + k * d2) * scale, l2), h2)
+            attr_buf[row_y, np.uint64(3), at] = min(max((a3 + k * d3) * scale, l3), h3)
+            attr_buf[row_y, np.uint64(4), at] = min(max((a4 + k * d4) * scale, l4), h4)
+            attr_buf[row_y, np.uint64(5), at] = min(max((a5 + k * d5) * scale, l5), h5)
+            written += 1
+    return written
+
+
+@njit(cache=True, inline="always")
+def _span_planes_k(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
+                   depth, attr_buf, id_buf):
+    """_span into row planes, any number of channels."""
+    k_attr = attr_buf.shape[1]
+    written = 0
+    row_y = np.uint64(y)
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        at = np.uint64(x)
+        z = np.float32(min(max(row[_Z] + k * gx[_Z], lo[_Z]), hi[_Z]) + z_offset)
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
+            scale = 1.0 / min(max(row[_IW] + k * gx[_IW], lo[_IW]), hi[_IW]) if perspective else 1.0
+            for c in range(k_attr):
+                value = (row[_A + c] + k * gx[_A + c]) * scale
+                attr_buf[row_y, np.uint64(c), at] = min(max(value, lo[_A + c]), hi[_A + c])
+            written += 1
+    return written
+
+
+@njit(cache=True, inline="always")
 def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
     """_span for three attributes in perspective (a Gouraud color), every constant held in a register."""
     z0, dz, zlo, zhi = row[_Z], gx[_Z], lo[_Z], hi[_Z]
@@ -236,7 +292,7 @@ def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth,
 
 
 @njit(cache=True, inline="always")
-def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
+def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar,
               vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf):
     """Rasterize the rows of triangle t that lie in [band_y0, band_y1).
 
@@ -282,7 +338,10 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
                     ready = True
                 _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
                 yb = height - 1 - y if flip else y
-                if attrs.shape[1] == 3 and perspective:
+                if planar:
+                    written += _span_planes(yb, ql, x_begin, x_end, row, gx, z_offset, perspective,
+                                            lo, hi, ids[t], depth, attr_buf, id_buf)
+                elif attrs.shape[1] == 3 and perspective:
                     written += _span3(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], depth, attr_buf, id_buf)
                 else:
                     written += _span(yb, ql, x_begin, x_end, row, gx, z_offset, perspective,
@@ -314,7 +373,7 @@ def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_fl
 
 
 @njit(cache=True, parallel=True)
-def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
+def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar,
                  band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, n_lanes):
     """Every band in parallel, on n_lanes lanes (raster/tasks.py); returns the number of fragments
     that passed the depth test.
@@ -344,14 +403,14 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
             for j in range(band_start[b], band_start[b + 1]):
                 t = band_tris[j]
                 written[b] += _triangle(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
-                                        perspective, flip, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
+                                        perspective, flip, planar, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
             b = take(bands)
     return written.sum()
 
 
 def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=True,
               offset_factor=0.0, depth=None, attr_buf=None, id_buf=None, clear=False, clear_attrs=0.0,
-              image_rows=False):
+              image_rows=False, planar=False):
     """Fill triangles into depth, attribute and id buffers.
 
     xs, ys: (V,) int64 snapped window coordinates (raster/edges.py: snap);
@@ -363,17 +422,24 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     attributes `clear_attrs` (a value, one per channel, or None to leave
     them unset where no triangle wins), each band by the thread that draws
     it. Buffer rows are window rows (y = 0 at the bottom), or image rows
-    (row 0 at the top) with `image_rows`.
+    (row 0 at the top) with `image_rows`. The attribute buffer is
+    (height, width, K), a pixel's channels side by side; with `planar` it is
+    (height, K, width), a row's values of each channel side by side (row
+    planes, which Phong's pixel loop reads as vectors), and is never cleared
+    (clear_attrs=None).
     Returns (depth, attr_buf, id_buf, fragments).
     """
     attrs = as_attributes(attrs, len(xs))
     k_attr = attrs.shape[1]
     attr_clear = np.zeros(0, np.float32)
     if (attr_buf is None or clear) and clear_attrs is not None:
+        if planar:
+            raise ValueError("planar attribute buffers are not cleared: pass clear_attrs=None")
         attr_clear = np.broadcast_to(np.asarray(clear_attrs, np.float32), (k_attr,)).copy()
-    attr_buf = np.empty((height, width, k_attr), np.float32) if attr_buf is None else attr_buf
-    if attr_buf.shape != (height, width, k_attr) or not attr_buf.flags.c_contiguous:
-        raise ValueError(f"attr_buf must be a C-contiguous array of shape {(height, width, k_attr)}")
+    shape = (height, k_attr, width) if planar else (height, width, k_attr)
+    attr_buf = np.empty(shape, np.float32) if attr_buf is None else attr_buf
+    if attr_buf.shape != shape or not attr_buf.flags.c_contiguous:
+        raise ValueError(f"attr_buf must be a C-contiguous array of shape {shape}")
     clear_depth, clear_ids = depth is None or clear, id_buf is None or clear
     depth = np.empty((height, width), np.float32) if depth is None else depth
     id_buf = np.empty((height, width), np.int32) if id_buf is None else id_buf
@@ -381,6 +447,6 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     band_start, band_tris = bin_triangles(ys, tris, height)
     fragments = raster_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32), float(offset_factor), bool(perspective),
-                             bool(image_rows), band_start, band_tris, clear_depth, clear_ids, attr_clear,
+                             bool(image_rows), bool(planar), band_start, band_tris, clear_depth, clear_ids, attr_clear,
                              depth, attr_buf, id_buf, lanes(len(band_start) - 1))
     return depth, attr_buf, id_buf, int(fragments)
