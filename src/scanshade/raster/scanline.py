@@ -181,15 +181,16 @@ def _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, row):
 
 
 @njit(cache=True, inline="always")
-def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
+def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo, hi, tri_id,
           depth, attr_buf, id_buf):
     """Pixels [x_begin, x_end) of buffer row y; `row` holds the channels at pixel x_first.
 
     Every channel is clamped to its range over the vertices (lo, hi): a
     center inside the triangle is a convex combination of them, so the
-    clamp only ever removes rounding, and 1/w stays positive.
+    clamp only ever removes rounding, and 1/w stays positive. With
+    `planar` the attributes go to row planes, attr_buf[y, c, x].
     """
-    k_attr = attr_buf.shape[2]
+    k_attr = attr_buf.shape[1] if planar else attr_buf.shape[2]
     written = 0
     # Unsigned indices: Numba wraps a negative signed index (Python's a[-1]) with a compare
     # and a select on every access; x and y here are never negative.
@@ -204,7 +205,11 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tr
             scale = 1.0 / min(max(row[_IW] + k * gx[_IW], lo[_IW]), hi[_IW]) if perspective else 1.0
             for c in range(k_attr):
                 value = (row[_A + c] + k * gx[_A + c]) * scale
-                attr_buf[row_y, at, np.uint64(c)] = min(max(value, lo[_A + c]), hi[_A + c])
+                value = min(max(value, lo[_A + c]), hi[_A + c])
+                if planar:
+                    attr_buf[row_y, np.uint64(c), at] = value
+                else:
+                    attr_buf[row_y, at, np.uint64(c)] = value
             written += 1
     return written
 
@@ -212,11 +217,10 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tr
 @njit(cache=True, inline="always")
 def _span_planes(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
                  depth, attr_buf, id_buf):
-    """_span into row planes, attr_buf[y, c, x] (rasterize's `planar`), for Phong's six channels
-    (normal, eye position) with every constant in a register; other counts take _span_planes_k."""
-    if attr_buf.shape[1] != 6:
-        return _span_planes_k(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
-                              depth, attr_buf, id_buf)
+    """_span into row planes for Phong's six channels (normal, eye position), every constant held
+    in a register. LLVM then makes vector code of the loop, the depth test a mask of the stores:
+    on one thread, 4.5 ns a fragment on spans of the screen's width against 11 ns interleaved,
+    about the same as interleaved on spans of 20 to 200 pixels."""
     z0, dz, zlo, zhi = row[_Z], gx[_Z], lo[_Z], hi[_Z]
     w0, dw, wlo, whi = row[_IW], gx[_IW], lo[_IW], hi[_IW]
     a0, a1, a2, a3, a4, a5 = row[_A], row[_A + 1], row[_A + 2], row[_A + 3], row[_A + 4], row[_A + 5]
@@ -239,28 +243,6 @@ def _span_planes(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo,
             attr_buf[row_y, np.uint64(3), at] = min(max((a3 + k * d3) * scale, l3), h3)
             attr_buf[row_y, np.uint64(4), at] = min(max((a4 + k * d4) * scale, l4), h4)
             attr_buf[row_y, np.uint64(5), at] = min(max((a5 + k * d5) * scale, l5), h5)
-            written += 1
-    return written
-
-
-@njit(cache=True, inline="always")
-def _span_planes_k(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
-                   depth, attr_buf, id_buf):
-    """_span into row planes, any number of channels."""
-    k_attr = attr_buf.shape[1]
-    written = 0
-    row_y = np.uint64(y)
-    for x in range(x_begin, x_end):
-        k = x - x_first
-        at = np.uint64(x)
-        z = np.float32(min(max(row[_Z] + k * gx[_Z], lo[_Z]), hi[_Z]) + z_offset)
-        if z < depth[row_y, at]:
-            depth[row_y, at] = z
-            id_buf[row_y, at] = tri_id
-            scale = 1.0 / min(max(row[_IW] + k * gx[_IW], lo[_IW]), hi[_IW]) if perspective else 1.0
-            for c in range(k_attr):
-                value = (row[_A + c] + k * gx[_A + c]) * scale
-                attr_buf[row_y, np.uint64(c), at] = min(max(value, lo[_A + c]), hi[_A + c])
             written += 1
     return written
 
@@ -338,13 +320,13 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
                     ready = True
                 _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
                 yb = height - 1 - y if flip else y
-                if planar:
+                if attrs.shape[1] == 3 and perspective and not planar:
+                    written += _span3(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], depth, attr_buf, id_buf)
+                elif attrs.shape[1] == 6 and planar:
                     written += _span_planes(yb, ql, x_begin, x_end, row, gx, z_offset, perspective,
                                             lo, hi, ids[t], depth, attr_buf, id_buf)
-                elif attrs.shape[1] == 3 and perspective:
-                    written += _span3(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], depth, attr_buf, id_buf)
                 else:
-                    written += _span(yb, ql, x_begin, x_end, row, gx, z_offset, perspective,
+                    written += _span(yb, ql, x_begin, x_end, row, gx, z_offset, perspective, planar,
                                      lo, hi, ids[t], depth, attr_buf, id_buf)
             q_maj, e_maj = edge_step(q_maj, e_maj, maj[2], maj[3], maj[4])
             q_mnr, e_mnr = edge_step(q_mnr, e_mnr, mnr[2], mnr[3], mnr[4])

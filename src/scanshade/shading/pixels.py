@@ -1,15 +1,16 @@
 """Phong shading: the lighting equation at every covered pixel, in structure-of-arrays chunks.
 
 The rasterizer leaves the attributes in row planes, attr_buf[y, c, x]: a
-row's values of one channel side by side, so reading a run of pixels is a
-vector load, where interleaved (x, c) values were six scalar loads a pixel
-(the pixel loop took 12.2 ms for the teapot at 1920x1080 on one thread with
-them, 9.4 ms with planes). A row is cut into chunks: runs of adjacent
-covered pixels of one material and one side, CHUNK at most (pixels no face
-covers get the background on the way). Per chunk, three passes:
+row's values of one channel side by side, so reading a run of pixels reads
+adjacent values, where interleaved (x, c) values were six loads 24 bytes
+apart a pixel (the pixel loop took 12.2 ms for the teapot at 1920x1080 on
+one thread with them, 10.7 ms with planes). A row is cut into chunks: runs
+of adjacent covered pixels of one material and one side, CHUNK at most
+(pixels no face covers get the background on the way). Per chunk, three
+passes:
 1. gather: the pixels' unit normals, eye positions, vertex colors and
    unlit color (e + a_global rho_a) into the planes of one float64 array,
-   one plane per quantity, in loops LLVM vectorizes;
+   one plane per quantity;
 2. per light, one loop over the chunk adds that light's term to the sums.
    Its body has no branch and no call: the guards are selects, the
    per-light switches (local, spot, attenuated, specular) and the
@@ -111,47 +112,43 @@ def _gather(row, start, stop, attrs, ids, sign, face_normal, mat, global_ambient
     """Pixels start..stop-1 (adjacent, of one material and side) of a row's planes `attrs` into the
     chunk's: unit normals times sign, positions, view vectors, vertex colors, sums at the unlit color.
 
-    One loop per group of planes, each without a branch, so that each is vector code.
+    One loop, so that each variant compiles it once. Split into a loop per group of planes it
+    ran 7 % faster (the teapot's pixel loop at 1920x1080, 10.0 against 10.7 ms on one thread)
+    and compiled a second longer per variant.
     """
-    n = stop - start
+    use_colors = attrs.shape[0] >= 9
+    local_viewer = (features & LOCAL_VIEWER) != 0
     mat_r, mat_g, mat_b = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
     unlit_r, unlit_g, unlit_b = unlit_part(mat, mat_r, mat_g, mat_b, global_ambient, features)
-    a0, a1, a2 = attrs[0, start:stop], attrs[1, start:stop], attrs[2, start:stop]
-    a3, a4, a5 = attrs[3, start:stop], attrs[4, start:stop], attrs[5, start:stop]
-    nx, ny, nz, px, py, pz = row[NX], row[NX + 1], row[NX + 2], row[PX], row[PX + 1], row[PX + 2]
     cancelled = 0
-    for k in range(n):
-        x, y, z = np.float64(a0[k]), np.float64(a1[k]), np.float64(a2[k])
-        length2 = x * x + y * y + z * z      # of float32 components: never under- or overflows
+    for k in range(stop - start):
+        x = np.uint64(start + k)      # unsigned: no wrap-around select (raster/scanline.py, _span)
+        nx, ny, nz = np.float64(attrs[0, x]), np.float64(attrs[1, x]), np.float64(attrs[2, x])
+        length2 = nx * nx + ny * ny + nz * nz      # of float32 components: never under- or overflows
         usable = (length2 > 0.0) & (length2 < np.inf)
         inverse = sign / math.sqrt(length2) if usable else np.nan
         cancelled += 0 if usable else 1
-        nx[k], ny[k], nz[k] = x * inverse, y * inverse, z * inverse
-        px[k], py[k], pz[k] = np.float64(a3[k]), np.float64(a4[k]), np.float64(a5[k])
-    if (features & LOCAL_VIEWER) != 0:      # v = -p / |p|, and (0, 0, 1) at the eye itself
-        vx, vy, vz = row[VX], row[VX + 1], row[VX + 2]
-        for k in range(n):
-            length = math.sqrt(px[k] * px[k] + py[k] * py[k] + pz[k] * pz[k])
+        row[NX, k], row[NX + 1, k], row[NX + 2, k] = nx * inverse, ny * inverse, nz * inverse
+        px, py, pz = np.float64(attrs[3, x]), np.float64(attrs[4, x]), np.float64(attrs[5, x])
+        row[PX, k], row[PX + 1, k], row[PX + 2, k] = px, py, pz
+        if local_viewer:    # v = -p / |p|, and (0, 0, 1) at the eye itself
+            length = math.sqrt(px * px + py * py + pz * pz)
             to_eye = -1.0 / length if length > 0.0 else 0.0
-            vx[k], vy[k] = px[k] * to_eye, py[k] * to_eye
-            vz[k] = pz[k] * to_eye if length > 0.0 else 1.0
-    sum_r, sum_g, sum_b = row[SUM], row[SUM + 1], row[SUM + 2]
-    if attrs.shape[0] >= 9:
-        a6, a7, a8 = attrs[6, start:stop], attrs[7, start:stop], attrs[8, start:stop]
-        cr, cg, cb = row[COLOR], row[COLOR + 1], row[COLOR + 2]
-        for k in range(n):
-            cr[k], cg[k], cb[k] = np.float64(a6[k]), np.float64(a7[k]), np.float64(a8[k])
-            sum_r[k], sum_g[k], sum_b[k] = unlit_part(mat, cr[k], cg[k], cb[k], global_ambient, features)
-    else:
-        for k in range(n):
-            sum_r[k], sum_g[k], sum_b[k] = unlit_r, unlit_g, unlit_b
+            row[VX, k], row[VX + 1, k] = px * to_eye, py * to_eye
+            row[VX + 2, k] = pz * to_eye if length > 0.0 else 1.0
+        if use_colors:
+            cr, cg, cb = np.float64(attrs[6, x]), np.float64(attrs[7, x]), np.float64(attrs[8, x])
+            row[COLOR, k], row[COLOR + 1, k], row[COLOR + 2, k] = cr, cg, cb
+            row[SUM, k], row[SUM + 1, k], row[SUM + 2, k] = unlit_part(mat, cr, cg, cb, global_ambient, features)
+        else:
+            row[SUM, k], row[SUM + 1, k], row[SUM + 2, k] = unlit_r, unlit_g, unlit_b
     if cancelled > 0:
-        for k in range(n):      # interpolation cancelled these normals: the face's own
-            if nx[k] != nx[k]:
+        for k in range(stop - start):      # interpolation cancelled these normals: the face's own
+            if row[NX, k] != row[NX, k]:
                 f = ids[start + k]
-                nx[k] = sign * face_normal[f, 0]
-                ny[k] = sign * face_normal[f, 1]
-                nz[k] = sign * face_normal[f, 2]
+                row[NX, k] = sign * face_normal[f, 0]
+                row[NX + 1, k] = sign * face_normal[f, 1]
+                row[NX + 2, k] = sign * face_normal[f, 2]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
