@@ -112,5 +112,5 @@ def test_in_the_bounds_checked_pass_the_rasterizers_own_kernel_checks():
     depth = np.ones((4, 4), np.float32)
     chan = np.zeros(2)
     with pytest.raises(IndexError):
-        _span(7, 0, 0, 2, chan, chan, 0.0, False, np.zeros(2), np.ones(2), np.int32(0), depth,
+        _span(7, 0, 0, 2, chan, chan, 0.0, False, False, np.zeros(2), np.ones(2), np.int32(0), depth,
               np.zeros((4, 4, 0), np.float32), np.full((4, 4), -1, np.int32))
