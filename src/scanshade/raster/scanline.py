@@ -361,7 +361,8 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
     that passed the depth test.
 
     A band first clears its rows of the buffers asked for: depth to 1,
-    ids to -1, attributes to attr_clear (an empty attr_clear leaves them).
+    ids to -1, attributes to attr_clear (an empty attr_clear leaves them;
+    it must be empty for `planar` row planes, which rasterize checks).
     """
     height = depth.shape[0]
     n_bands = band_start.shape[0] - 1
