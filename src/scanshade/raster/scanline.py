@@ -188,7 +188,12 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo
     Every channel is clamped to its range over the vertices (lo, hi): a
     center inside the triangle is a convex combination of them, so the
     clamp only ever removes rounding, and 1/w stays positive. With
-    `planar` the attributes go to row planes, attr_buf[y, c, x].
+    `planar` the attributes go to row planes, attr_buf[y, c, x] (a branch
+    the loop does not vary, which LLVM takes out of it). A second span for
+    Phong's six channels in row planes, its constants in registers, drew
+    long spans faster (LLVM made vector code of it, 4.5 ns a fragment
+    against 11), but the larger triangle loop made the 200k-triangle
+    sphere's rasterizer 10 % slower, Gouraud included.
     """
     k_attr = attr_buf.shape[1] if planar else attr_buf.shape[2]
     written = 0
@@ -210,39 +215,6 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo
                     attr_buf[row_y, np.uint64(c), at] = value
                 else:
                     attr_buf[row_y, at, np.uint64(c)] = value
-            written += 1
-    return written
-
-
-@njit(cache=True, inline="always")
-def _span_planes(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, lo, hi, tri_id,
-                 depth, attr_buf, id_buf):
-    """_span into row planes for Phong's six channels (normal, eye position), every constant held
-    in a register. LLVM then makes vector code of the loop, the depth test a mask of the stores:
-    on one thread, 4.5 ns a fragment on spans of the screen's width against 11 ns interleaved,
-    about the same as interleaved on spans of 20 to 200 pixels."""
-    z0, dz, zlo, zhi = row[_Z], gx[_Z], lo[_Z], hi[_Z]
-    w0, dw, wlo, whi = row[_IW], gx[_IW], lo[_IW], hi[_IW]
-    a0, a1, a2, a3, a4, a5 = row[_A], row[_A + 1], row[_A + 2], row[_A + 3], row[_A + 4], row[_A + 5]
-    d0, d1, d2, d3, d4, d5 = gx[_A], gx[_A + 1], gx[_A + 2], gx[_A + 3], gx[_A + 4], gx[_A + 5]
-    l0, l1, l2, l3, l4, l5 = lo[_A], lo[_A + 1], lo[_A + 2], lo[_A + 3], lo[_A + 4], lo[_A + 5]
-    h0, h1, h2, h3, h4, h5 = hi[_A], hi[_A + 1], hi[_A + 2], hi[_A + 3], hi[_A + 4], hi[_A + 5]
-    written = 0
-    row_y = np.uint64(y)    # unsigned indices, as in _span
-    for x in range(x_begin, x_end):
-        k = x - x_first
-        at = np.uint64(x)
-        z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
-        if z < depth[row_y, at]:
-            depth[row_y, at] = z
-            id_buf[row_y, at] = tri_id
-            scale = 1.0 / min(max(w0 + k * dw, wlo), whi) if perspective else 1.0
-            attr_buf[row_y, np.uint64(0), at] = min(max((a0 + k * d0) * scale, l0), h0)
-            attr_buf[row_y, np.uint64(1), at] = min(max((a1 + k * d1) * scale, l1), h1)
-            attr_buf[row_y, np.uint64(2), at] = min(max((a2 + k * d2) * scale, l2), h2)
-            attr_buf[row_y, np.uint64(3), at] = min(max((a3 + k * d3) * scale, l3), h3)
-            attr_buf[row_y, np.uint64(4), at] = min(max((a4 + k * d4) * scale, l4), h4)
-            attr_buf[row_y, np.uint64(5), at] = min(max((a5 + k * d5) * scale, l5), h5)
             written += 1
     return written
 
@@ -322,9 +294,6 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
                 yb = height - 1 - y if flip else y
                 if attrs.shape[1] == 3 and perspective and not planar:
                     written += _span3(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], depth, attr_buf, id_buf)
-                elif attrs.shape[1] == 6 and planar:
-                    written += _span_planes(yb, ql, x_begin, x_end, row, gx, z_offset, perspective,
-                                            lo, hi, ids[t], depth, attr_buf, id_buf)
                 else:
                     written += _span(yb, ql, x_begin, x_end, row, gx, z_offset, perspective, planar,
                                      lo, hi, ids[t], depth, attr_buf, id_buf)
