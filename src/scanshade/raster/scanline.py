@@ -188,8 +188,10 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo
     Every channel is clamped to its range over the vertices (lo, hi): a
     center inside the triangle is a convex combination of them, so the
     clamp only ever removes rounding, and 1/w stays positive. With
-    `planar` the attributes go to row planes, attr_buf[y, c, x] (a branch
-    the loop does not vary, which LLVM takes out of it). A second span for
+    `planar` the attributes go to row planes, attr_buf[y, c, x]: a branch
+    whose outcome never changes within a frame, so it is always predicted;
+    taken as a compile-time constant instead, it would compile raster_bands
+    once more for each layout (12 s a signature). A second span for
     Phong's six channels in row planes, its constants in registers, drew
     long spans faster (LLVM made vector code of it, 4.5 ns a fragment
     against 11), but the larger triangle loop made the 200k-triangle
