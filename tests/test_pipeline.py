@@ -173,7 +173,7 @@ def test_phong_renormalizes_the_interpolated_normal():
 
 def test_phong_shading_kernel_normalizes_any_length():
     from scanshade.shading.lighting import pack_lights, pack_material
-    from scanshade.shading.pixels import shade_pixels
+    from scanshade.shading.pixels import row_planes, shade_pixels
     from scanshade.shading.plan import ALL_FEATURES, LOCAL_VIEWER, REFLECTION
     from scanshade.shading.variants import call_variant
     from scanshade.scene.model import Light, Material
@@ -186,9 +186,9 @@ def test_phong_shading_kernel_normalizes_any_length():
         attr[0, i, :3] = n * length
         attr[0, i, 3:] = [0.1, 0.2, -3.0]
     out = np.zeros((1, 3, 3), np.float32)
-    call_variant(shade_pixels, 8, attr.transpose(0, 2, 1).copy(), np.zeros((1, 3), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
-                 np.zeros((1, 3)), mat, lights, np.array([0.2, 0.2, 0.2]), ALL_FEATURES & ~LOCAL_VIEWER & ~REFLECTION,
-                 np.zeros(3, np.float32), out, 2)
+    call_variant(shade_pixels, 8, row_planes(attr), np.zeros((1, 3), np.int32), np.zeros(1, np.int64),
+                 np.zeros(1, bool), np.zeros((1, 3)), mat, lights, np.array([0.2, 0.2, 0.2]),
+                 ALL_FEATURES & ~LOCAL_VIEWER & ~REFLECTION, np.zeros(3, np.float32), out, 2)
     np.testing.assert_allclose(out[0, 1], out[0, 0], atol=1e-6)
     np.testing.assert_allclose(out[0, 2], out[0, 0], atol=1e-6)
     assert out[0, 0, 0] > 0.5

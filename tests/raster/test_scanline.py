@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from rasterhelp import barycentric, coverage_count, covered_reference, raster_one
+from scanshade.raster.edges import snap
+from scanshade.raster.scanline import rasterize
 
 # Masks are printed with the top row (highest y) first, as an image is seen: flip with [::-1].
 
@@ -79,12 +81,8 @@ def test_gouraud_colors_and_depth_match_barycentric_interpolation(perspective):
     assert checked > 2000
 
 
-
 @pytest.mark.parametrize("channels", [6, 9])     # Phong's normal and position; with vertex colors
 def test_row_planes_hold_the_barycentric_interpolation_of_every_channel(channels):
-    from scanshade.raster.edges import snap
-    from scanshade.raster.scanline import rasterize
-
     rng = np.random.default_rng(5)
     checked = 0
     for _ in range(12):
@@ -104,6 +102,7 @@ def test_row_planes_hold_the_barycentric_interpolation_of_every_channel(channels
         np.testing.assert_array_equal(planes.transpose(0, 2, 1)[mask], interleaved[mask])
         checked += mask.sum()
     assert checked > 1000
+
 
 def test_perspective_and_screen_interpolation_really_differ():
     pts = [[2.0, 2.0], [46.0, 4.0], [10.0, 38.0]]

@@ -121,7 +121,7 @@ def test_normals_that_cancel_fall_back_to_the_face_normal():
     # Phong: interpolated normals of exactly zero length (and denormal ones) at some pixels.
     from scanshade.scene.model import Light, Material
     from scanshade.shading.lighting import pack_lights, pack_material
-    from scanshade.shading.pixels import shade_pixels
+    from scanshade.shading.pixels import row_planes, shade_pixels
 
     lights = pack_lights([Light(position=(0.0, 0.0, 1.0, 0.0), space="eye")], np.eye(4))
     mat = pack_material(Material(specular=(1.0, 1.0, 1.0), shininess=128.0))[None, :]
@@ -132,9 +132,9 @@ def test_normals_that_cancel_fall_back_to_the_face_normal():
     attr[0, :, 3:] = [0.0, 0.0, -3.0]
     face_normal = np.array([[0.0, 0.0, 1.0]])
     out = np.full((1, 4, 3), np.nan, np.float32)
-    call_lighting(shade_pixels, attr.transpose(0, 2, 1).copy(), np.zeros((1, 4), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
-                  face_normal, mat, lights, np.array([0.2, 0.2, 0.2]), general_features(), np.zeros(3, np.float32),
-                  out, 2)
+    call_lighting(shade_pixels, row_planes(attr), np.zeros((1, 4), np.int32), np.zeros(1, np.int64),
+                  np.zeros(1, bool), face_normal, mat, lights, np.array([0.2, 0.2, 0.2]), general_features(),
+                  np.zeros(3, np.float32), out, 2)
     assert_finite_in_range(out, 0.0, 1.0)
     np.testing.assert_allclose(out[0, 0], out[0, 3])      # the zero normal took the face's (0, 0, 1)
     # 1e-45 renormalizes to +x, at right angles to the light: the ambient part alone, 0.2 * 0.2

@@ -23,7 +23,7 @@ from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels 
 from scanshade.scene.load import scene_from_dict
 from scanshade.scene.model import Light, Material
 from scanshade.shading.lighting import light_vertices, pack_lights, pack_material
-from scanshade.shading.pixels import shade_pixels
+from scanshade.shading.pixels import row_planes, shade_pixels
 
 GLOBAL = (0.2, 0.2, 0.2)
 
@@ -50,9 +50,10 @@ def pixel_kernel(normals, points, material, lights, global_ambient):
     attrs = np.zeros((1, n, 6), np.float32)
     attrs[0, :, :3], attrs[0, :, 3:] = normals, points
     out = np.full((1, n, 3), np.nan, np.float32)
-    call_lighting(shade_pixels, attrs.transpose(0, 2, 1).copy(), np.zeros((1, n), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
-                  normals[:1].copy(), pack_material(material)[None, :], pack_lights(lights, np.eye(4)),
-                  np.asarray(global_ambient, float), general_features(), np.zeros(3, np.float32), out, 2)
+    call_lighting(shade_pixels, row_planes(attrs), np.zeros((1, n), np.int32), np.zeros(1, np.int64),
+                  np.zeros(1, bool), normals[:1].copy(), pack_material(material)[None, :],
+                  pack_lights(lights, np.eye(4)), np.asarray(global_ambient, float), general_features(),
+                  np.zeros(3, np.float32), out, 2)
     assert_finite_in_range(out, 0.0, 1.0)
     return out[0]
 

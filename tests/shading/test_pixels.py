@@ -12,7 +12,7 @@ from lightref import VIEW, random_light, random_material, reference_color
 from scanshade.scene.model import Material
 from scanshade.shading import plan
 from scanshade.shading.lighting import pack_lights, pack_material
-from scanshade.shading.pixels import CHUNK, shade_pixels
+from scanshade.shading.pixels import CHUNK, row_planes, shade_pixels
 from scanshade.shading.variants import call_variant
 
 BACKGROUND = np.array([0.1, 0.5, 0.9], np.float32)
@@ -69,7 +69,7 @@ def test_random_pixels_match_numpy_reference(local_viewer, phong_specular, color
         attrs, ids, face_normal = frame(rng, 2 * CHUNK + 77, colors)
         face_material = np.arange(3) * 2 + back
         out = np.full((1, ids.shape[1], 3), np.nan, np.float32)     # as frames are: float32
-        call_variant(shade_pixels, 8, attrs.transpose(0, 2, 1).copy(), ids, face_material, back, face_normal,
+        call_variant(shade_pixels, 8, row_planes(attrs), ids, face_material, back, face_normal,
                      np.vstack([pack_material(m) for m in mats]), pack_lights(lights, VIEW), np.array(ambient),
                      features, BACKGROUND, out, 2)
         want = expected(attrs, ids, face_normal, back, mats, lights, ambient, local_viewer, phong_specular)

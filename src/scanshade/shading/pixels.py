@@ -52,13 +52,19 @@ PLANES = 15
 CHUNK = 256     # pixels a pass at most: a chunk's planes (30 KB) stay in the L1 cache
 
 
+def row_planes(attrs: np.ndarray) -> np.ndarray:
+    """(H, W, K) attributes, a pixel's channels side by side, as the (H, K, W) row planes that
+    shade_pixels reads (what rasterize(..., planar=True) writes)."""
+    return np.ascontiguousarray(np.asarray(attrs, np.float32).transpose(0, 2, 1))
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
                  global_ambient, features, background, out, n_lanes):
     """Light every covered pixel from its interpolated normal and position; the rest get the background.
 
     attr_buf[y, :, x] holds (n, p) or (n, p, vertex color), in row planes
-    (raster/scanline.py, `planar`); the normal is
+    (raster/scanline.py, `planar`; row_planes converts); the normal is
     renormalized here. A normal that interpolation cancelled (length 0)
     falls back to the face's own normal. Back faces (face_back) are lit with
     their material and the normal negated, as two-sided lighting says.
