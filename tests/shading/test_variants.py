@@ -56,3 +56,27 @@ def test_a_variant_compiles_on_the_compile_thread_and_returns_its_value():
 def test_a_failed_compile_raises_on_the_callers_thread():
     with pytest.raises(numba.TypingError, match="not a number"):
         call_variant(_ill_typed, 1, np.arange(3.0), 2)
+
+
+@njit
+def _first(values, factor):
+    literally(factor)
+    return values[0] * factor
+
+
+def test_a_found_variant_is_only_reused_for_the_same_literal_and_argument_types():
+    # The lookup keys on the literal and on each argument's type as Numba tells them apart:
+    # dtype, dimensions, layout, writability. Each of these calls needs a variant of its own.
+    values = np.array([1.5, 2.0, 3.0])
+    read_only = values.view()
+    read_only.flags.writeable = False
+    calls = [(values, 2, 3.0), (values, 4, 6.0), (values.astype(np.float32), 2, 3.0), (read_only, 2, 3.0),
+             (values[::2], 2, 3.0), (np.array([7, 8]), 2, 14)]
+    for array, factor, expected in calls:
+        result, threads = _watched(lambda: call_variant(_first, 1, array, factor))
+        assert result == expected and threads and set(threads) == {"scanshade-compile"}
+    for array, factor, expected in calls:      # every one found again, none compiled
+        result, threads = _watched(lambda: call_variant(_first, 1, array, factor))
+        assert result == expected and threads == []
+    assert len(_first.overloads) == len(calls)
+    assert compiled_variants(_first) == [2, 4]

@@ -7,6 +7,8 @@ OpenGL; the model matrix is the contract's M = T * Rz * Ry * Rx * S.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 
@@ -57,7 +59,11 @@ def _rotation(axis: int, degrees: float) -> np.ndarray:
 
 
 def model_matrix(translate, rotate, scale) -> np.ndarray:
-    """M = T * Rz * Ry * Rx * S: scale, then rotate about x, y, z, then translate."""
+    """M = T * Rz * Ry * Rx * S: scale, then rotate about x, y, z, then translate (read-only)."""
+    return _remembered(_model_matrix, translate, rotate, scale)
+
+
+def _model_matrix(translate, rotate, scale) -> np.ndarray:
     t = np.eye(4)
     t[:3, 3] = translate
     s = np.diag([*np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,)), 1.0])
@@ -70,7 +76,33 @@ def normal_matrix(modelview: np.ndarray) -> np.ndarray:
 
 
 def camera_matrices(camera, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
-    """(view, projection) for a scene's camera and viewport."""
+    """(view, projection) for a scene's camera and viewport (read-only)."""
+    return _remembered(_camera_matrices, camera, width, height)
+
+
+def _remembered(build, *key):
+    """build(*key), made once per key: a frame of a small mesh spends more time building its
+    matrices in NumPy (some 60 us for the camera's and an object's) than in its smaller kernels.
+    The results are shared, so they are read-only. An unhashable key (a list where the scene
+    model has a tuple) is built each time."""
+    try:
+        return _remembered_build(build, key)
+    except TypeError:
+        return _frozen(build(*key))
+
+
+@lru_cache(maxsize=256)
+def _remembered_build(build, key):
+    return _frozen(build(*key))
+
+
+def _frozen(result):
+    for array in result if isinstance(result, tuple) else (result,):
+        array.flags.writeable = False
+    return result
+
+
+def _camera_matrices(camera, width, height):
     view = look_at(camera.eye, camera.target, camera.up)
     if camera.projection == "ortho":
         proj = ortho(*camera.ortho, camera.near, camera.far)

@@ -37,7 +37,15 @@ from contextlib import contextmanager
 import numba
 from numba.core import types
 
+try:    # how Numba's own dispatcher tells argument types apart (C, private)
+    from numba._dispatcher import compute_fingerprint
+except ImportError:     # every call typed with numba.typeof, as correct and slower
+    compute_fingerprint = None
+
 _laned: dict[int, bool] = {}
+# Variants already found, by kernel, literal and the arguments' fingerprints: typing a call's
+# dozen arguments with numba.typeof takes some 80 us, a tenth of a small Phong frame's shading.
+_known: dict[tuple, object] = {}
 _pool_lock = threading.Lock()
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
@@ -64,11 +72,20 @@ def call_variant(kernel, literal_index: int, *args, work: int | None = None):
 
 
 def _compiled(kernel, literal_index, args):
+    try:    # the argument types as Numba's dispatcher tells them apart, in microseconds
+        key = (kernel, literal_index, int(args[literal_index])) + tuple(map(compute_fingerprint, args))
+    except (TypeError, ValueError, NotImplementedError):    # a value with no fingerprint (or none at all)
+        key = None
+    compiled = _known.get(key) if key is not None else None
+    if compiled is not None:
+        return compiled
     signature = tuple(types.literal(int(a)) if i == literal_index else numba.typeof(a) for i, a in enumerate(args))
     compiled = kernel.overloads.get(signature)
     if compiled is None:
         _on_compile_thread(kernel, signature)      # from the disk cache when it is there
         compiled = kernel.overloads[signature]
+    if key is not None:
+        _known[key] = compiled
     return compiled
 
 
