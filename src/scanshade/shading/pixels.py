@@ -72,23 +72,39 @@ def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materi
     n_lanes: raster/tasks.lanes of the rows.
     """
     literally(features)
-    height = id_buf.shape[0]
     rows = task_counter()
     for _ in prange(n_lanes):       # each lane takes rows as it comes free (raster/tasks.py)
-        planes = np.empty((PLANES, CHUNK))
-        y = take(rows)
-        while y < height:
-            _shade_row(planes, attr_buf[y], id_buf[y], face_material, face_back, face_normal, materials, lights,
-                       global_ambient, features, background, out[y])
-            y = take(rows)
+        _shade_rows(rows, attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
+                    global_ambient, features, background, out)
 
 
 @njit(cache=True, error_model="numpy", fastmath=CONTRACT)
+def _shade_rows(rows, attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
+                global_ambient, features, background, out):
+    """A lane's work: rows taken from the counter `rows` until none is left.
+
+    The parallel loop's body is this one call, and every row is shaded inside
+    it, the row's helpers inlined: a call per row from the parallel loop
+    took 10 to 17 % of the pixel kernel (the teapot at 640x480, 1.33 against
+    1.10 ms on one thread), and inlined into the parallel loop the helpers
+    doubled the variant's compile time, since Numba's parallel passes
+    analyse every statement of the loop's body.
+    """
+    literally(features)
+    height = id_buf.shape[0]
+    planes = np.empty((PLANES, CHUNK))
+    y = take(rows)
+    while y < height:
+        _shade_row(planes, attr_buf[y], id_buf[y], face_material, face_back, face_normal, materials, lights,
+                   global_ambient, features, background, out[y])
+        y = take(rows)
+
+
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT, inline="always")
 def _shade_row(row, attrs, ids, face_material, face_back, face_normal, materials, lights,
                global_ambient, features, background, out):
     """One row, in chunks: runs of adjacent covered pixels of one material and side, CHUNK at most;
     row: the lane's planes, (PLANES, CHUNK)."""
-    literally(features)
     width = ids.shape[0]
     x = 0
     while x < width:
