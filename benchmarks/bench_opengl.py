@@ -13,9 +13,12 @@ frames after a warm-up:
   same mesh arrays from vertex buffer objects with fixed-function lighting
   (GL_SMOOTH, the equivalent of gouraud): glClear, one glDrawElements per
   object, glFinish.
-Every configuration runs once per round, the rounds one after another, and
-each time reported is the median over the rounds: a burst of load on a
-shared machine then moves one round, not the table. --goal runs only the
+Each configuration is a worker process that stays up for the whole run.
+A round times every case in every configuration, one case after another,
+the configurations of a case back to back, so the times that make a
+ratio are taken seconds apart: a shared host's speed drifts by tens of
+percent over minutes. Each time reported is the median over the rounds,
+each ratio the median of the rounds' own ratios. --goal runs only the
 three cases the speed goals name (teapot at 640x480 and 1920x1080, the
 200k-triangle sphere). It prints a Markdown table with the ratios
 scanshade / llvmpipe (2 threads). --busy N keeps N other processes
@@ -33,6 +36,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -83,35 +87,46 @@ def median_ms(draw, frames):
     return float(np.median(times) * 1e3)
 
 
-def time_scanshade(frames, cases):
+def scanshade_timer():
+    """time(case, frames) -> {key: ms}: scanshade's gouraud and phong frames of a case."""
     import dataclasses
 
     import scanshade
 
-    out = {}
-    for name, size in cases:
+    def time_case(case, frames):
+        name, size = case
         scene = load_case(name)
         image = np.empty((size[1], size[0], 3), np.float32)
+        out = {}
         for mode in ("gouraud", "phong"):
             s = dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading=mode,
                                                                         width=size[0], height=size[1]))
             out[f"{name} {size[0]}x{size[1]} {mode}"] = median_ms(lambda: scanshade.render(s, out=image), frames)
-    return out
+        return out
+
+    return time_case
 
 
-def time_mesa(frames, cases):
-    """Runs in a worker process whose environment chose the Mesa driver and threads."""
+def mesa_timer():
+    """time(case, frames) -> {key: ms}, in a worker whose environment chose the Mesa driver and threads;
+    each case keeps its OpenGL context, made current again before it is timed."""
     import gl_reference as ref
 
     problem = ref.unavailable()
     if problem:
         raise SystemExit(f"OpenGL reference unavailable: {problem}")
     GL, GLU, osmesa = ref._gl
-    out = {}
-    for name, size in cases:
-        scene = load_case(name)
-        out[f"{name} {size[0]}x{size[1]} gouraud"] = median_ms(_mesa_frame(GL, GLU, osmesa, scene, size), frames)
-    return out
+    frames_of = {}
+
+    def time_case(case, frames):
+        name, size = case
+        if case not in frames_of:
+            frames_of[case] = _mesa_frame(GL, GLU, osmesa, load_case(name), size)
+        frame = frames_of[case]
+        frame.make_current()
+        return {f"{name} {size[0]}x{size[1]} gouraud": median_ms(frame, frames)}
+
+    return time_case
 
 
 def _mesa_frame(GL, GLU, osmesa, scene, size):
@@ -174,6 +189,7 @@ def _mesa_frame(GL, GLU, osmesa, scene, size):
         GL.glFinish()
 
     frame.keep_alive = (buffer, ctx)   # OSMesa draws into `buffer` through a raw pointer
+    frame.make_current = lambda: osmesa.OSMesaMakeCurrent(ctx, buffer, GL.GL_UNSIGNED_BYTE, width, height)
     return frame
 
 
@@ -184,35 +200,88 @@ CONFIGS = {
     "softpipe": {"PYOPENGL_PLATFORM": "osmesa", "GALLIUM_DRIVER": "softpipe"},
 }
 MESA_CONFIGS = [c for c in CONFIGS if c != "scanshade"]
-def run_worker(config, frames, goal):
-    env = dict(os.environ, **CONFIGS[config])
-    command = [sys.executable, __file__, "--worker", config, "--frames", str(frames)] + (["--goal"] if goal else [])
-    out = subprocess.run(command, env=env, capture_output=True, text=True)
-    if out.returncode != 0:
-        return {"error": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "failed"}
-    return json.loads(out.stdout)
+class Worker:
+    """A configuration's process (its environment chooses the Mesa driver), timing one case per request."""
+
+    def __init__(self, config, goal):
+        env = dict(os.environ, **CONFIGS[config])
+        command = [sys.executable, __file__, "--worker", config] + (["--goal"] if goal else [])
+        self.log = tempfile.TemporaryFile("w+")     # a pipe left unread could fill and stall the worker
+        self.process = subprocess.Popen(command, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        stderr=self.log, text=True)
+        self.error = None
+
+    def time(self, case_index, frames):
+        if self.error is None:
+            try:
+                self.process.stdin.write(json.dumps([case_index, frames]) + "\n")
+                self.process.stdin.flush()
+                line = self.process.stdout.readline()
+                if not line:
+                    raise OSError("the worker stopped")
+                return json.loads(line)
+            except (OSError, ValueError):
+                self.process.kill()
+                self.process.wait()
+                self.log.seek(0)
+                lines = self.log.read().strip().splitlines()
+                self.error = lines[-1] if lines else "failed"
+        return {"error": self.error}
+
+    def close(self):
+        if self.process.poll() is None:
+            self.process.stdin.close()
+            self.process.wait()
+        self.log.close()
 
 
-def run_rounds(frames, rounds, goal, busy=0):
-    """Every configuration once per round; per case, the median over the rounds."""
-    runs = {config: [] for config in CONFIGS}
+def serve(config, cases):
+    """The worker's side: a case index and a frame count per line in, that case's times out."""
+    time_case = scanshade_timer() if config == "scanshade" else mesa_timer()
+    for line in sys.stdin:
+        case_index, frames = json.loads(line)
+        print(json.dumps(time_case(cases[case_index], frames)), flush=True)
+
+
+def run_rounds(frames, rounds, cases, goal, busy=0):
+    """Each round, every case in every configuration, a case's configurations back to back; per key,
+    the median over the rounds, and each ratio the median of the rounds' ratios."""
     spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
+    workers = {config: Worker(config, goal) for config in CONFIGS}
+    runs = {config: [{} for _ in range(rounds)] for config in CONFIGS}
     try:
-        for _ in range(rounds):
-            for config in CONFIGS:
-                runs[config].append(run_worker(config, frames, goal))
+        for r in range(rounds):
+            for index in range(len(cases)):
+                for config, worker in workers.items():
+                    runs[config][r].update(worker.time(index, frames))
     finally:
+        for worker in workers.values():
+            worker.close()
         for spinner in spinners:
             spinner.kill()
             spinner.wait()
     results = {}
     for config, found in runs.items():
         good = [r for r in found if "error" not in r]
-        if not good:
-            results[config] = found[0]
-            continue
-        results[config] = {key: float(np.median([r[key] for r in good])) for key in good[0]}
+        results[config] = ({key: float(np.median([r[key] for r in good])) for key in good[0]} if good
+                           else {"error": found[0]["error"]})
+    results["ratios"] = round_ratios(runs, cases)
     return results
+
+
+def round_ratios(runs, cases):
+    """Per case, scanshade's gouraud and phong over llvmpipe's gouraud (2 threads), the median of the
+    rounds' ratios."""
+    ratios = {}
+    for name, size in cases:
+        key = f"{name} {size[0]}x{size[1]}"
+        for mode in ("gouraud", "phong"):
+            found = [ours[f"{key} {mode}"] / ref[f"{key} gouraud"]
+                     for ours, ref in zip(runs["scanshade"], runs["llvmpipe 2 threads"])
+                     if f"{key} {mode}" in ours and f"{key} gouraud" in ref]
+            if found:
+                ratios[f"{key} {mode}"] = float(np.median(found))
+    return ratios
 
 
 def machine():
@@ -231,18 +300,17 @@ def machine():
 
 
 def table(results, cases):
-    mesa_ref = results.get("llvmpipe 2 threads", {})
+    ratios = results.get("ratios", {})
     rows = ["| case | scanshade gouraud | scanshade phong | llvmpipe 1 thr | llvmpipe 2 thr | softpipe "
             "| gouraud / llvmpipe 2 | phong / llvmpipe 2 gouraud |", "|---" * 8 + "|"]
     for name, size in cases:
         key = f"{name} {size[0]}x{size[1]}"
         g, p = results["scanshade"][f"{key} gouraud"], results["scanshade"][f"{key} phong"]
         mesa = [results.get(c, {}).get(f"{key} gouraud") for c in MESA_CONFIGS]
-        ref = mesa_ref.get(f"{key} gouraud")
         fmt = lambda v: f"{v:.1f} ms" if isinstance(v, float) else "n/a"
-        ratio = lambda v: f"{v / ref:.2f}x" if ref else "n/a"
+        ratio = lambda mode: f"{ratios[f'{key} {mode}']:.2f}x" if f"{key} {mode}" in ratios else "n/a"
         rows.append(f"| {key} | {fmt(g)} | {fmt(p)} | " + " | ".join(fmt(m) for m in mesa)
-                    + f" | {ratio(g)} | {ratio(p)} |")
+                    + f" | {ratio('gouraud')} | {ratio('phong')} |")
     return "\n".join(rows)
 
 
@@ -258,14 +326,14 @@ def main():
     args = parser.parse_args()
     cases = GOAL_CASES if args.goal else CASES
     if args.worker:
-        timer = time_scanshade if args.worker == "scanshade" else time_mesa
-        print(json.dumps(timer(args.frames, cases)))
+        serve(args.worker, cases)
         return
     results = {"machine": machine(), "frames": args.frames, "rounds": args.rounds, "busy": args.busy}
-    results.update(run_rounds(args.frames, args.rounds, args.goal, args.busy))
+    results.update(run_rounds(args.frames, args.rounds, cases, args.goal, args.busy))
     results["load_average"] = os.getloadavg()[0]
-    print(f"machine: {results['machine']}\nmedian of {args.frames} frames, median over {args.rounds} rounds; "
-          f"{args.busy} spinning processes beside; load average {results['load_average']:.2f}\n")
+    print(f"machine: {results['machine']}\nmedian of {args.frames} frames, median over {args.rounds} rounds "
+          f"(ratios: median of the rounds' ratios); {args.busy} spinning processes beside; "
+          f"load average {results['load_average']:.2f}\n")
     print(table(results, cases))
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
