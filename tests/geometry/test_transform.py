@@ -49,3 +49,14 @@ def test_a_camera_built_with_lists_is_not_remembered_but_drawn_the_same():
     np.testing.assert_array_equal(proj, tupled[1])
     assert transform.camera_matrices(listed, 640, 480)[0] is not view
     assert not view.flags.writeable
+
+
+def test_numbers_of_another_type_that_compare_equal_make_the_same_float64_matrices():
+    # np.float32(30) == 30.0 as keys; whichever is asked first, both get the float64 matrix.
+    first = transform.model_matrix((0.0, 0.0, 0.0), (np.float32(30.0), 0.0, 0.0), 1.0)
+    np.testing.assert_array_equal(transform.model_matrix((0.0, 0.0, 0.0), (30.0, 0.0, 0.0), 1.0), first)
+    assert first[1, 1] == math.cos(math.radians(30.0)) and first[2, 1] == math.sin(math.radians(30.0))
+    view, proj = transform.camera_matrices(Camera(fov_y=np.float32(45.0), near=np.float32(0.5)), 640, 480)
+    assert proj.dtype == np.float64
+    assert proj[1, 1] == 1.0 / math.tan(math.radians(45.0) / 2.0)
+    assert proj[2, 3] == 2.0 * 100.0 * 0.5 / (0.5 - 100.0)

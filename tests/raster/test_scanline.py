@@ -109,21 +109,27 @@ def test_row_planes_hold_the_barycentric_interpolation_of_every_channel(channels
 def test_six_planar_channels_through_depth_tests_and_the_screen_edge_equal_the_interleaved_layout(perspective):
     # Phong's six channels in planes have a span of their own (in perspective): 60 triangles
     # crossing one another and the screen's edges draw the same ids, depths and values, to the bit.
+    # In float64 buffers too, where float32's rounding would hide a difference in the last bits;
+    # the last channel is constant over each triangle, so only the clamp keeps it exact.
     rng = np.random.default_rng(23)
     n = 60
     fixed = snap(rng.uniform(-12, 60, size=(3 * n, 2)))
     z, w = rng.uniform(0.05, 0.95, 3 * n), rng.uniform(0.5, 8.0, 3 * n)
     values = rng.uniform(-3.0, 3.0, size=(3 * n, 6))
+    values[:, 5] = np.repeat(rng.uniform(-3.0, 3.0, n) / 7.0, 3)
     args = (fixed[:, 0], fixed[:, 1], z, 1.0 / w, values, np.arange(3 * n).reshape(n, 3), np.arange(n, dtype=np.int32))
-    depth, planes, ids, frags = rasterize(*args, width=48, height=40, perspective=perspective, planar=True,
-                                          clear_attrs=None)
-    depth2, interleaved, ids2, frags2 = rasterize(*args, width=48, height=40, perspective=perspective)
-    mask = ids >= 0
-    assert frags == frags2 > mask.sum() > 1500      # later triangles won over earlier ones
-    assert len(np.unique(ids[mask])) > 30
-    np.testing.assert_array_equal(ids, ids2)
-    np.testing.assert_array_equal(depth, depth2)
-    np.testing.assert_array_equal(planes.transpose(0, 2, 1)[mask], interleaved[mask])
+    for dtype in (np.float32, np.float64):
+        depth, planes, ids, frags = rasterize(*args, width=48, height=40, perspective=perspective, planar=True,
+                                              clear_attrs=None, attr_buf=np.zeros((40, 6, 48), dtype))
+        depth2, interleaved, ids2, frags2 = rasterize(*args, width=48, height=40, perspective=perspective,
+                                                      attr_buf=np.zeros((40, 48, 6), dtype), clear=True)
+        mask = ids >= 0
+        assert frags == frags2 > mask.sum() > 1500      # later triangles won over earlier ones
+        assert len(np.unique(ids[mask])) > 30
+        np.testing.assert_array_equal(ids, ids2)
+        np.testing.assert_array_equal(depth, depth2)
+        np.testing.assert_array_equal(planes.transpose(0, 2, 1)[mask], interleaved[mask])
+        np.testing.assert_array_equal(planes[:, 5, :][mask], dtype(values[3 * ids[mask], 5]))
 
 def test_perspective_and_screen_interpolation_really_differ():
     pts = [[2.0, 2.0], [46.0, 4.0], [10.0, 38.0]]

@@ -80,3 +80,21 @@ def test_a_found_variant_is_only_reused_for_the_same_literal_and_argument_types(
         assert result == expected and threads == []
     assert len(_first.overloads) == len(calls)
     assert compiled_variants(_first) == [2, 4]
+
+
+@njit
+def _pair(n, factor):
+    literally(factor)
+    return n, factor
+
+
+def test_what_the_fingerprints_leave_out_is_typed_the_slow_way():
+    # A big-endian array fingerprints like a native one and an int past int64 like any int;
+    # found by fingerprint they would reuse the native and the int64 variant.
+    native = np.array([1.5, 2.0])
+    assert call_variant(_first, 1, native, 2) == 3.0
+    with pytest.raises(numba.core.errors.NumbaValueError, match="Unsupported array dtype: >f8"):
+        call_variant(_first, 1, native.astype(">f8"), 2)
+    assert call_variant(_pair, 1, 3, 1) == (3, 1)
+    assert call_variant(_pair, 1, 2**63, 1) == (2**63, 1)      # a uint64 variant of its own
+    assert len(_pair.overloads) == 2

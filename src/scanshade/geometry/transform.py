@@ -27,7 +27,8 @@ def look_at(eye, target, up) -> np.ndarray:
 
 
 def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
-    """gluPerspective."""
+    """gluPerspective, in float64 whatever the numbers' type (np.float32 too)."""
+    fov_y_deg, aspect, near, far = float(fov_y_deg), float(aspect), float(near), float(far)
     f = 1.0 / np.tan(np.radians(fov_y_deg) / 2.0)
     proj = np.zeros((4, 4))
     proj[0, 0] = f / aspect
@@ -39,7 +40,8 @@ def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.
 
 
 def ortho(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
-    """glOrtho."""
+    """glOrtho, in float64 whatever the numbers' type."""
+    left, right, bottom, top, near, far = (float(v) for v in (left, right, bottom, top, near, far))
     proj = np.eye(4)
     proj[0, 0] = 2.0 / (right - left)
     proj[1, 1] = 2.0 / (top - bottom)
@@ -51,6 +53,7 @@ def ortho(left: float, right: float, bottom: float, top: float, near: float, far
 
 
 def _rotation(axis: int, degrees: float) -> np.ndarray:
+    degrees = float(degrees)    # np.float32 degrees would keep the sines in float32
     c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
     i, j = [(1, 2), (2, 0), (0, 1)][axis]
     rot = np.eye(4)
@@ -84,7 +87,8 @@ def _remembered(build, *key):
     """build(*key), made once per key: a frame of a small mesh spends more time building its
     matrices in NumPy (some 60 us for the camera's and an object's) than in its smaller kernels.
     The results are shared, so they are read-only. An unhashable key (a list where the scene
-    model has a tuple) is built each time."""
+    model has a tuple) is built each time. Keys that compare equal (30 and np.float32(30.0))
+    build the same matrix: every builder computes in float64 whatever its numbers' type."""
     try:
         return _remembered_build(build, key)
     except TypeError:

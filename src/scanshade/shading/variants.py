@@ -35,6 +35,7 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
 import numba
+import numpy as np
 from numba.core import types
 
 try:    # how Numba's own dispatcher tells argument types apart (C, private)
@@ -72,11 +73,11 @@ def call_variant(kernel, literal_index: int, *args, work: int | None = None):
 
 
 def _compiled(kernel, literal_index, args):
-    try:    # the argument types as Numba's dispatcher tells them apart, in microseconds
-        key = (kernel, literal_index, int(args[literal_index])) + tuple(map(compute_fingerprint, args))
+    try:
+        key = (kernel, literal_index, int(args[literal_index])) + tuple(map(_type_key, args))
     except (TypeError, ValueError, NotImplementedError):    # a value with no fingerprint (or none at all)
         key = None
-    compiled = _known.get(key) if key is not None else None
+    compiled = _known.get(key)
     if compiled is not None:
         return compiled
     signature = tuple(types.literal(int(a)) if i == literal_index else numba.typeof(a) for i, a in enumerate(args))
@@ -87,6 +88,17 @@ def _compiled(kernel, literal_index, args):
     if key is not None:
         _known[key] = compiled
     return compiled
+
+
+def _type_key(value):
+    """The argument's type as Numba's dispatcher tells types apart, in a microsecond. The
+    fingerprint leaves out two things numba.typeof sees: an array's byte order (typeof refuses a
+    non-native one) and an int beyond int64 (typed uint64); those go the slow way."""
+    if isinstance(value, np.ndarray) and not value.dtype.isnative:
+        raise ValueError("non-native byte order")
+    if type(value) is int and not -2**63 <= value < 2**63:
+        raise ValueError("beyond int64")
+    return compute_fingerprint(value)
 
 
 def _on_compile_thread(kernel, signature):
