@@ -126,7 +126,7 @@ class _Frame:
 
     def __init__(self, scene, view, features=None):
         self.scene = scene
-        self.lights = lighting.pack_lights(scene.lights, view)
+        self.lights = lighting.pack_lights(scene.lights, view, scene.render.specular)
         self.ambient = np.asarray(scene.light_model.ambient, dtype=np.float64)
         if features is None:
             self.features = make_plan(scene).features
@@ -264,7 +264,7 @@ def _shade_phong(parts, frame, attr_buf, id_buf, color, stats):
     face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
     call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
                  np.vstack([p.face_normals for p in parts]), materials, frame.lights, frame.ambient,
-                 frame.features, _background_rgb(frame.scene), color, lanes(len(color)))
+                 plan.kernel_bits(frame.features), _background_rgb(frame.scene), color, lanes(len(color)))
     stats.add("shade", t)
     return color
 

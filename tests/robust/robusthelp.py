@@ -263,8 +263,9 @@ def general_features(scene=None, *, local_viewer=False, phong=False) -> int:
     """Every lighting term compiled in, the scene's own choices of v and of the specular kept.
 
     The kernels specialize on these bits (shading/plan.py); rendering every
-    test scene with its general path keeps the variants to the few
-    (local viewer, reflection) pairs, however the lights are set up.
+    test scene with its general path keeps the variants to two, one per
+    local viewer setting (the specular formula is read from the light rows),
+    however the lights are set up.
     """
     from scanshade.shading import plan
 

@@ -13,10 +13,12 @@ from scanshade.shading.lighting import VERTICES_PER_TASK, light_vertices, pack_l
 
 
 def kernel_colors(normals, points, mat, lights, view, global_ambient, local_viewer, phong_specular):
-    """The general variant (every term compiled in), with the two switches as plan bits."""
-    features = plan.ALL_FEATURES & ~(0 if local_viewer else plan.LOCAL_VIEWER) & ~(0 if phong_specular else plan.REFLECTION)
+    """The general variant (every term compiled in), the local viewer a plan bit and the specular
+    formula a switch in the light rows."""
+    features = plan.kernel_bits(plan.ALL_FEATURES) & ~(0 if local_viewer else plan.LOCAL_VIEWER)
     out = np.empty((len(normals), 3))
-    call_variant(light_vertices, 6, normals, points, pack_material(mat), np.zeros((0, 3)), pack_lights(lights, view),
+    rows = pack_lights(lights, view, "phong" if phong_specular else "blinn")
+    call_variant(light_vertices, 6, normals, points, pack_material(mat), np.zeros((0, 3)), rows,
                  np.array(global_ambient, float), features, out, 2)
     return out
 

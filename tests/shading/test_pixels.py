@@ -59,8 +59,7 @@ def expected(attrs, ids, face_normal, back, mats, lights, ambient, local_viewer,
 def test_random_pixels_match_numpy_reference(local_viewer, phong_specular, colors):
     rng = np.random.default_rng(11 + local_viewer)
     ambient = (0.2, 0.1, 0.3)
-    features = ((plan.ALL_FEATURES & ~plan.LOCAL_VIEWER & ~plan.REFLECTION)
-                | (plan.LOCAL_VIEWER if local_viewer else 0) | (plan.REFLECTION if phong_specular else 0))
+    features = plan.kernel_bits(plan.ALL_FEATURES) & ~(0 if local_viewer else plan.LOCAL_VIEWER)
     spread = []
     for trial in range(4):
         lights = [random_light(rng, spot=trial % 2 == 1) for _ in range(int(rng.integers(1, 5)))]
@@ -70,7 +69,8 @@ def test_random_pixels_match_numpy_reference(local_viewer, phong_specular, color
         face_material = np.arange(3) * 2 + back
         out = np.full((1, ids.shape[1], 3), np.nan, np.float32)     # as frames are: float32
         call_variant(shade_pixels, 8, row_planes(attrs), ids, face_material, back, face_normal,
-                     np.vstack([pack_material(m) for m in mats]), pack_lights(lights, VIEW), np.array(ambient),
+                     np.vstack([pack_material(m) for m in mats]),
+                     pack_lights(lights, VIEW, "phong" if phong_specular else "blinn"), np.array(ambient),
                      features, BACKGROUND, out, 2)
         want = expected(attrs, ids, face_normal, back, mats, lights, ambient, local_viewer, phong_specular)
         np.testing.assert_allclose(out[0], want, atol=1e-7, rtol=0)    # float32's rounding, 6e-8, and no more

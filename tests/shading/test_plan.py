@@ -122,3 +122,24 @@ def test_effect_bits_follow_the_scene_even_on_the_general_path():
     bits = plan.general_features(scene)
     assert bits & plan.EFFECTS == make_plan(scene).features & plan.EFFECTS == plan.EFFECTS
     assert plan.general_features(scanshade.load_scene(SCENES / "teapot.toml")) & plan.EFFECTS == 0
+
+
+@pytest.mark.parametrize("mode, kernel", [("gouraud", "light_vertices"), ("phong", "shade_pixels")])
+def test_both_specular_formulas_run_in_one_variant(mode, kernel):
+    """The reflection vector is a switch in the light rows, not a compiled bit: the halfway and
+    the reflection vector draw different pictures with the same machine code."""
+    from scanshade.pipeline import with_overrides
+    from scanshade.shading import lighting, pixels
+    from scanshade.shading.variants import compiled_variants
+
+    scene = scanshade.load_scene(SCENES / "specular_grid.toml")
+    size = (scene.render.width // 8, scene.render.height // 8)
+    blinn = scanshade.render(scene, shading=mode, specular="blinn", size=size)
+    phong = scanshade.render(scene, shading=mode, specular="phong", size=size)
+    bits = make_plan(scene).features
+    assert plan.kernel_bits(bits) == bits & ~plan.REFLECTION and not bits & plan.REFLECTION
+    compiled = compiled_variants(getattr(lighting if kernel == "light_vertices" else pixels, kernel))
+    assert bits in compiled and bits | plan.REFLECTION not in compiled
+    assert np.abs(blinn - phong).max() > 0.05       # the highlights moved
+    phong_scene = with_overrides(scene, specular="phong")
+    assert make_plan(phong_scene).variant.endswith(f"compiled as {bits:#05x}, the rest read from the light rows)")

@@ -44,7 +44,7 @@ from scanshade.raster import framebuffer
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
-from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY
+from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY, kernel_bits
 from scanshade.raster.tasks import blocks
 from scanshade.shading.terms import (FRAGMENT_BLOCK, VERTEX_BLOCK, combine_terms, light_vertex_terms,
                                     no_visibility, shade_fragments, term_layout)
@@ -166,7 +166,8 @@ def _terms(ctx, normals, points, material, colors):
         call_variant(light_vertex_terms, 8, np.ascontiguousarray(normals, dtype=np.float64),
                      np.ascontiguousarray(points, dtype=np.float64), material,
                      np.ascontiguousarray(colors, dtype=np.float64), ctx.frame.lights, ctx.frame.ambient,
-                     ctx.shadow_slot, ctx.n_slots, ctx.features, out, work=blocks(len(normals), VERTEX_BLOCK))
+                     ctx.shadow_slot, ctx.n_slots, kernel_bits(ctx.features), out,
+                     work=blocks(len(normals), VERTEX_BLOCK))
     return out
 
 
@@ -282,10 +283,10 @@ def _shade(ctx, batch: _Batch, attrs, faces, pixels):
     if ctx.mode == "phong":
         call_variant(shade_fragments, 13, attrs, faces, batch.face["material"], batch.face["back"],
                      batch.face["normal"], batch.face["colored"], ctx.materials, max(ctx.layout.color_col, 0),
-                     ctx.frame.lights, ctx.frame.ambient, ctx.shadow_slot, vis, texel, ctx.features, color,
+                     ctx.frame.lights, ctx.frame.ambient, ctx.shadow_slot, vis, texel, kernel_bits(ctx.features), color,
                      work=blocks(n, FRAGMENT_BLOCK))
     elif ctx.mode in LIT:
-        call_variant(combine_terms, 4, attrs, ctx.n_slots, vis, texel, ctx.features, color)
+        call_variant(combine_terms, 4, attrs, ctx.n_slots, vis, texel, kernel_bits(ctx.features), color)
     else:
         lit = batch.face["color"][faces]
         if ctx.features & TEXTURE:

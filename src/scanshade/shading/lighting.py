@@ -27,15 +27,16 @@ import numpy as np
 from numba import literally, njit, prange
 
 from scanshade.raster.tasks import blocks, lanes, take, task_counter
+from scanshade.shading.folding import PlanCompiler
 from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT_AMBIENT, LOCAL_LIGHTS,
-                                    LOCAL_VIEWER, REFLECTION, SPECULAR, SPOT)
+                                    LOCAL_VIEWER, SPECULAR, SPOT, kernel_bits)
 from scanshade.shading.variants import call_variant
 
 # Packed light row
 L_POS, L_AMB, L_DIF, L_SPE, L_DIR = 0, 4, 7, 10, 13
-L_COS_CUTOFF, L_SPOT_EXP, L_ATT, L_IS_SPOT, L_IS_ATTEN, L_HAS_SPEC = 16, 17, 18, 21, 22, 23
+L_COS_CUTOFF, L_SPOT_EXP, L_ATT, L_IS_SPOT, L_IS_ATTEN, L_HAS_SPEC, L_REFLECT = 16, 17, 18, 21, 22, 23, 24
 VERTICES_PER_TASK = 1024    # a task of light_vertices
-LIGHT_WIDTH = 24
+LIGHT_WIDTH = 25
 # Packed material row
 M_AMB, M_DIF, M_SPE, M_EMI, M_SHINE, M_ALPHA = 0, 3, 6, 9, 12, 13
 MATERIAL_WIDTH = 14
@@ -61,8 +62,9 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return scaled / np.linalg.norm(scaled)
 
 
-def pack_lights(lights, view: np.ndarray) -> np.ndarray:
-    """Lights in eye space (the contract's Spaces), one row each."""
+def pack_lights(lights, view: np.ndarray, specular: str = "blinn") -> np.ndarray:
+    """Lights in eye space (the contract's Spaces), one row each; `specular` is [render] specular,
+    the halfway vector ("blinn") or the reflection vector ("phong")."""
     rows = np.zeros((len(lights), LIGHT_WIDTH))
     for i, light in enumerate(lights):   # at most 8: a loop over lights, not over vertices
         pos = np.asarray(light.position, dtype=np.float64)
@@ -85,10 +87,14 @@ def pack_lights(lights, view: np.ndarray) -> np.ndarray:
         rows[i, L_IS_SPOT] = 0.0 if light.spot_cutoff == 180.0 else 1.0
         rows[i, L_IS_ATTEN] = 1.0 if pos[3] != 0.0 and tuple(light.attenuation) != (1.0, 0.0, 0.0) else 0.0
         rows[i, L_HAS_SPEC] = 1.0 if any(c != 0.0 for c in light.specular) else 0.0
+        rows[i, L_REFLECT] = 1.0 if specular == "phong" else 0.0
     return rows
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# Tiny helpers are plain functions, compiled once, that LLVM inlines: Numba's own inlining runs
+# a pipeline and copies IR per call site, per variant (the effect kernels' two dozen call sites of
+# _clamp01, terms._scaled and terms._cap cost them a fifth of their compile time).
+@njit(cache=True, error_model="numpy")
 def _clamp01(x):
     return min(max(x, 0.0), 1.0)
 
@@ -130,10 +136,10 @@ def _to_light(light, px, py, pz, features):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, shininess, features):
+def _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, shininess, reflection):
     if not n_dot_s > 0.0:
         return 0.0
-    if (features & REFLECTION) != 0:
+    if reflection:
         rx, ry, rz = 2.0 * n_dot_s * nx - sx, 2.0 * n_dot_s * ny - sy, 2.0 * n_dot_s * nz - sz
         cosine = rx * vx + ry * vy + rz * vz
     else:
@@ -181,10 +187,10 @@ def pixel_normal(nx, ny, nz, f, face_normal, face_back):
 
 
 # Not inline="always": Numba compiles it once per plan as a function of its own (the bits arrive as a
-# literal and fold away) instead of copying its body into light_vertices' parallel loop and analysing
-# it there again, 1.3 s a variant instead of 3.1 s. LLVM inlines it where it is small (the diffuse-only
+# literal and fold away before typing, shading/folding.py) instead of copying its body into
+# light_vertices' parallel loop and analysing it there again, 1.3 s a variant instead of 3.1 s. LLVM inlines it where it is small (the diffuse-only
 # plan: tests/shading/test_plan.py); elsewhere a call per vertex measured no slower.
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", pipeline_class=PlanCompiler)
 def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
                 lights, global_ambient, features):
     """The clamped color at one point: unit normal n, eye-space position p.
@@ -213,7 +219,8 @@ def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, 
             tg += light[L_AMB + 1] * amb_g
             tb += light[L_AMB + 2] * amb_b
         if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
-            spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE], features)
+            spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE],
+                                    light[L_REFLECT] != 0.0)
             tr += light[L_SPE] * mat[M_SPE] * spec
             tg += light[L_SPE + 1] * mat[M_SPE + 1] * spec
             tb += light[L_SPE + 2] * mat[M_SPE + 2] * spec
@@ -229,7 +236,7 @@ def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, 
     return _clamp01(r), _clamp01(g), _clamp01(b)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", pipeline_class=PlanCompiler)
 def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambient, features, out, n_lanes):
     """out[v] = the clamped color at every vertex (Gouraud's and flat's input).
 
@@ -260,5 +267,5 @@ def lit_vertices(normals, points, material, colors, lights, global_ambient, feat
     many lanes as its tasks of VERTICES_PER_TASK vertices need."""
     out = np.empty((len(normals), 3))
     call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material, colors,
-                 lights, global_ambient, features, out, lanes(blocks(len(normals), VERTICES_PER_TASK)))
+                 lights, global_ambient, kernel_bits(features), out, lanes(blocks(len(normals), VERTICES_PER_TASK)))
     return out

@@ -13,8 +13,8 @@ passes:
    one plane per quantity;
 2. per light, one loop over the chunk adds that light's term to the sums.
    Its body has no branch and no call: the guards are selects, the
-   per-light switches (local, spot, attenuated, specular) and the
-   material are loop invariants, the light vector comes from
+   per-light switches (local, spot, attenuated, specular, the
+   reflection vector) and the material are loop invariants, the light vector comes from
    vecmath.direction and the powers from vecmath.power, so LLVM
    vectorizes it (4 doubles an instruction with 256-bit vectors);
 3. scatter: the clamped sums to the chunk's pixels.
@@ -39,11 +39,11 @@ import numpy as np
 from numba import literally, njit, prange
 
 from scanshade.raster.tasks import take, task_counter
+from scanshade.shading.folding import PlanCompiler
 from scanshade.shading.lighting import (L_AMB, L_ATT, L_COS_CUTOFF, L_DIF, L_DIR, L_HAS_SPEC, L_IS_ATTEN,
-                                        L_IS_SPOT, L_POS, L_SPE, L_SPOT_EXP, M_AMB, M_DIF, M_SHINE, M_SPE,
-                                        _clamp01, unlit_part)
-from scanshade.shading.plan import (ATTENUATION, LIGHT_AMBIENT, LOCAL_LIGHTS, LOCAL_VIEWER, REFLECTION,
-                                    SPECULAR, SPOT)
+                                        L_IS_SPOT, L_POS, L_REFLECT, L_SPE, L_SPOT_EXP, M_AMB, M_DIF, M_SHINE,
+                                        M_SPE, _clamp01, unlit_part)
+from scanshade.shading.plan import ATTENUATION, LIGHT_AMBIENT, LOCAL_LIGHTS, LOCAL_VIEWER, SPECULAR, SPOT
 from scanshade.shading.vecmath import CONTRACT, direction, power
 
 # Planes of a packed chunk: normal, eye position, view vector, vertex color, sum.
@@ -58,7 +58,7 @@ def row_planes(attrs: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(attrs, np.float32).transpose(0, 2, 1))
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", pipeline_class=PlanCompiler)
 def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
                  global_ambient, features, background, out, n_lanes):
     """Light every covered pixel from its interpolated normal and position; the rest get the background.
@@ -78,55 +78,51 @@ def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materi
                     global_ambient, features, background, out)
 
 
-@njit(cache=True, error_model="numpy", fastmath=CONTRACT)
+@njit(cache=True, error_model="numpy", fastmath=CONTRACT, pipeline_class=PlanCompiler)
 def _shade_rows(rows, attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
                 global_ambient, features, background, out):
-    """A lane's work: rows taken from the counter `rows` until none is left.
+    """A lane's work: rows taken from the counter `rows` until none is left, each row in chunks,
+    runs of adjacent covered pixels of one material and side, CHUNK at most.
 
-    The parallel loop's body is this one call, and every row is shaded inside
-    it, the row's helpers inlined: a call per row from the parallel loop
-    took 10 to 17 % of the pixel kernel (the teapot at 640x480, 1.33 against
-    1.10 ms on one thread), and inlined into the parallel loop the helpers
-    doubled the variant's compile time, since Numba's parallel passes
-    analyse every statement of the loop's body.
+    The parallel loop's body is this one call: a call per row from the
+    parallel loop took 10 to 17 % of the pixel kernel (the teapot at 640x480,
+    1.33 against 1.10 ms on one thread), and the row's code inlined into the
+    parallel loop doubled the variant's compile time, since Numba's parallel
+    passes analyse every statement of the loop's body. The row loop is
+    written out here rather than inlined from a function of its own: Numba
+    copies an inlined function's IR twice, block by block with the whole
+    variable scope each time, and that copy of the row took a fifth of each
+    variant's compile time (2.8 against 3.5 s, the same machine code).
     """
     literally(features)
     height = id_buf.shape[0]
-    planes = np.empty((PLANES, CHUNK))
+    row = np.empty((PLANES, CHUNK))
     y = take(rows)
     while y < height:
-        _shade_row(planes, attr_buf[y], id_buf[y], face_material, face_back, face_normal, materials, lights,
-                   global_ambient, features, background, out[y])
+        attrs, ids, out_row = attr_buf[y], id_buf[y], out[y]
+        width = ids.shape[0]
+        x = 0
+        while x < width:
+            f = ids[x]
+            if f < 0:
+                out_row[x, 0], out_row[x, 1], out_row[x, 2] = background[0], background[1], background[2]
+                x += 1
+                continue
+            which, back = face_material[f], face_back[f]
+            stop = x + 1
+            while (stop < width and stop - x < CHUNK and ids[stop] >= 0
+                   and face_material[ids[stop]] == which and face_back[ids[stop]] == back):
+                stop += 1
+            mat = materials[which]
+            _gather(row, x, stop, attrs, ids, -1.0 if back else 1.0, face_normal, mat, global_ambient, features)
+            for i in range(lights.shape[0]):
+                _add_light(row, stop - x, mat, lights[i], attrs.shape[0] >= 9, features)
+            for k in range(stop - x):
+                out_row[x + k, 0] = _clamp01(row[SUM, k])
+                out_row[x + k, 1] = _clamp01(row[SUM + 1, k])
+                out_row[x + k, 2] = _clamp01(row[SUM + 2, k])
+            x = stop
         y = take(rows)
-
-
-@njit(cache=True, error_model="numpy", fastmath=CONTRACT, inline="always")
-def _shade_row(row, attrs, ids, face_material, face_back, face_normal, materials, lights,
-               global_ambient, features, background, out):
-    """One row, in chunks: runs of adjacent covered pixels of one material and side, CHUNK at most;
-    row: the lane's planes, (PLANES, CHUNK)."""
-    width = ids.shape[0]
-    x = 0
-    while x < width:
-        f = ids[x]
-        if f < 0:
-            out[x, 0], out[x, 1], out[x, 2] = background[0], background[1], background[2]
-            x += 1
-            continue
-        which, back = face_material[f], face_back[f]
-        stop = x + 1
-        while (stop < width and stop - x < CHUNK and ids[stop] >= 0
-               and face_material[ids[stop]] == which and face_back[ids[stop]] == back):
-            stop += 1
-        mat = materials[which]
-        _gather(row, x, stop, attrs, ids, -1.0 if back else 1.0, face_normal, mat, global_ambient, features)
-        for i in range(lights.shape[0]):
-            _add_light(row, stop - x, mat, lights[i], attrs.shape[0] >= 9, features)
-        for k in range(stop - x):
-            out[x + k, 0] = _clamp01(row[SUM, k])
-            out[x + k, 1] = _clamp01(row[SUM + 1, k])
-            out[x + k, 2] = _clamp01(row[SUM + 2, k])
-        x = stop
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -194,6 +190,7 @@ def _add_light(row, n, mat, light, use_colors, features):
     mat_ar, mat_ag, mat_ab = mat[M_AMB], mat[M_AMB + 1], mat[M_AMB + 2]
     mat_dr, mat_dg, mat_db = mat[M_DIF], mat[M_DIF + 1], mat[M_DIF + 2]
     shininess = mat[M_SHINE]
+    reflection = light[L_REFLECT] != 0.0
     for k in range(n):
         if local:
             sx, sy, sz, dist = direction(lx - px[k], ly - py[k], lz - pz[k])
@@ -220,7 +217,7 @@ def _add_light(row, n, mat, light, use_colors, features):
             tb += amb_b * ab
         if specular:
             wx, wy, wz = (vx[k], vy[k], vz[k]) if local_viewer else (0.0, 0.0, 1.0)
-            if (features & REFLECTION) != 0:
+            if reflection:
                 twice = 2.0 * n_dot_s
                 cosine = (twice * nx[k] - sx) * wx + (twice * ny[k] - sy) * wy + (twice * nz[k] - sz) * wz
             else:

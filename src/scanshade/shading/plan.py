@@ -3,12 +3,19 @@
 Anything that is zero or off is not computed at all (not multiplied by
 zero): the lighting kernels take the plan's feature bits as a compile-time
 constant (Numba literal dispatch), so a term whose bit is clear is absent
-from the machine code. Specialization is on one scene-level set of bits,
+from the machine code; shading/folding.py drops it before Numba types the
+kernel, so it costs no compile time either. Specialization is on one
+scene-level set of bits,
 with the number of lights a run-time loop bound: a handful of variants in
 practice, cached on disk like every kernel, never one per light setup.
 Within a variant, per-light facts (this light is a spot, this one is not)
 are run-time flags in the packed light row, tested once per light and
-point, outside the arithmetic they guard.
+point, outside the arithmetic they guard. So is the specular formula,
+the halfway or the reflection vector (REFLECTION, in the plan for
+--explain but not compiled in: kernel_bits): the two are the same amount
+of work, and as a switch the Phong pixel loop measured within 1 % of the
+specialized code (the teapot at 1920x1080, 9.3 against 9.2 ms on one
+thread), while a scene drawn both ways compiles one variant, not two.
 
 The effects (shadows, textures, transparency, the separate specular color)
 have bits of their own. They are not terms to skip but passes to run, so
@@ -38,6 +45,9 @@ TRANSPARENCY = 2048     # some object is not opaque: diffuse alpha < 1, or texel
 SEPARATE_SPECULAR = 4096  # light_model.separate_specular, with specular on
 
 ALL_FEATURES = 511      # the general path: every term computed
+# Bits the kernels are not specialized on (above): the specular formula is read from the light
+# rows (lighting.pack_lights, L_REFLECT).
+RUN_TIME = REFLECTION
 EFFECTS = SHADOWS | TEXTURE | TRANSPARENCY | SEPARATE_SPECULAR
 CHOICES = LOCAL_VIEWER | REFLECTION | EFFECTS   # not terms but what the scene chose: even the general
                                                 # path follows the scene
@@ -139,7 +149,14 @@ class EffectPlan:
     @property
     def variant(self) -> str:
         on = [name for bit, name in FEATURE_NAMES.items() if self.features & bit]
-        return f"features={self.features:#05x} ({', '.join(on) or 'diffuse only'})"
+        compiled = kernel_bits(self.features)
+        note = "" if compiled == self.features else f"; compiled as {compiled:#05x}, the rest read from the light rows"
+        return f"features={self.features:#05x} ({', '.join(on) or 'diffuse only'}{note})"
+
+
+def kernel_bits(features: int) -> int:
+    """The literal a plan's kernels are compiled for: its bits less the run-time ones."""
+    return features & ~RUN_TIME
 
 
 def scene_choices(scene) -> int:

@@ -30,7 +30,8 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_SPE, M_SHINE, M_SPE, _clamp01,
+from scanshade.shading.folding import PlanCompiler
+from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_REFLECT, L_SPE, M_SHINE, M_SPE, _clamp01,
                                         _specular_factor, _to_light, material_colors, pixel_normal, unlit_part)
 from scanshade.shading.plan import (ATTENUATION, LIGHT_AMBIENT, LOCAL_VIEWER,
                                     SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, TEXTURE)
@@ -54,7 +55,7 @@ def _view_vector(px, py, pz, features):
     return 0.0, 0.0, 1.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _scaled(factor, t):
     """factor * t, where a term of 0 stays 0 even under an infinite factor."""
     return factor * t if t != 0.0 else 0.0
@@ -76,7 +77,8 @@ def _light_parts(light, nx, ny, nz, px, py, pz, vx, vy, vz, mat, amb_r, amb_g, a
         ar, ag, ab = light[L_AMB] * amb_r, light[L_AMB + 1] * amb_g, light[L_AMB + 2] * amb_b
     sr, sg, sb = 0.0, 0.0, 0.0
     if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
-        spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE], features)
+        spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE],
+                                light[L_REFLECT] != 0.0)
         sr, sg, sb = light[L_SPE] * mat[M_SPE] * spec, light[L_SPE + 1] * mat[M_SPE + 1] * spec, \
             light[L_SPE + 2] * mat[M_SPE + 2] * spec
     if (features & (SPOT | ATTENUATION)) != 0:
@@ -131,12 +133,12 @@ def term_layout(features: int, n_slots: int) -> tuple[int, int, int]:
     return base, per_slot, base + per_slot * n_slots
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _cap(x):
     return min(max(x, 0.0), TERM_CAP)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", pipeline_class=PlanCompiler)
 def light_vertex_terms(lane, lanes, normals, positions, mat, vertex_colors, lights, global_ambient, shadow_slot,
                        n_slots, features, out):
     """out[v] = the terms of vertex v in term_layout's order.
@@ -190,7 +192,7 @@ def light_vertex_terms(lane, lanes, normals, positions, mat, vertex_colors, ligh
                     out[v, 3], out[v, 4], out[v, 5] = _cap(sr), _cap(sg), _cap(sb)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", pipeline_class=PlanCompiler)
 def combine_terms(attrs, n_slots, visibility, texel, features, out):
     """Per fragment: primary = base + sum of visible terms, likewise the secondary; each clamped;
     then times the texel (TEXTURE), plus the secondary, clamped.
@@ -222,7 +224,7 @@ def combine_terms(attrs, n_slots, visibility, texel, features, out):
 
 # --- Phong: every fragment lit -----------------------------------------------------------
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", pipeline_class=PlanCompiler)
 def shade_fragments(lane, lanes, attrs, faces, face_material, face_back, face_normal, face_colored, materials,
                     color_col, lights, global_ambient, shadow_slot, visibility, texel, features, out):
     """Phong shading of a list of fragments, with the effects: out[k] = fragment k's color.
