@@ -142,4 +142,5 @@ def test_both_specular_formulas_run_in_one_variant(mode, kernel):
     assert bits in compiled and bits | plan.REFLECTION not in compiled
     assert np.abs(blinn - phong).max() > 0.05       # the highlights moved
     phong_scene = with_overrides(scene, specular="phong")
-    assert make_plan(phong_scene).variant.endswith(f"compiled as {bits:#05x}, the rest read from the light rows)")
+    assert make_plan(phong_scene).variant.endswith(
+        f"compiled as {bits:#05x}, reflection-vector specular read from the light rows)")

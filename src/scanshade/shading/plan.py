@@ -150,7 +150,8 @@ class EffectPlan:
     def variant(self) -> str:
         on = [name for bit, name in FEATURE_NAMES.items() if self.features & bit]
         compiled = kernel_bits(self.features)
-        note = "" if compiled == self.features else f"; compiled as {compiled:#05x}, the rest read from the light rows"
+        read = [name for bit, name in FEATURE_NAMES.items() if self.features & bit & RUN_TIME]
+        note = f"; compiled as {compiled:#05x}, {', '.join(read)} read from the light rows" if read else ""
         return f"features={self.features:#05x} ({', '.join(on) or 'diffuse only'}{note})"
 
 
