@@ -178,7 +178,7 @@ def test_phong_shading_kernel_normalizes_any_length():
     from scanshade.shading.variants import call_variant
     from scanshade.scene.model import Light, Material
 
-    lights = pack_lights([Light(position=(0.3, 0.4, 1.0, 0.0), space="eye")], np.eye(4))
+    lights = pack_lights([Light(position=(0.3, 0.4, 1.0, 0.0), space="eye")], np.eye(4), specular="blinn")
     mat = pack_material(Material(specular=(1.0, 1.0, 1.0), shininess=20.0))[None, :]
     n = np.array([0.2, -0.3, 0.9])
     attr = np.zeros((1, 3, 6), np.float32)

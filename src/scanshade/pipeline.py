@@ -126,7 +126,7 @@ class _Frame:
 
     def __init__(self, scene, view, features=None):
         self.scene = scene
-        self.lights = lighting.pack_lights(scene.lights, view, scene.render.specular)
+        self.lights = lighting.pack_lights(scene.lights, view, specular=scene.render.specular)
         self.ambient = np.asarray(scene.light_model.ambient, dtype=np.float64)
         if features is None:
             self.features = make_plan(scene).features

@@ -259,22 +259,20 @@ def polygon_sides(ring, width, height, margin):
 
 # --- one lighting kernel variant ------------------------------------------------
 
-def general_features(scene=None, *, local_viewer=False, phong=False) -> int:
-    """Every lighting term compiled in, the scene's own choices of v and of the specular kept.
+def general_features(scene=None, *, local_viewer=False) -> int:
+    """Every lighting term compiled in, the scene's own choice of v kept.
 
     The kernels specialize on these bits (shading/plan.py); rendering every
     test scene with its general path keeps the variants to two, one per
-    local viewer setting (the specular formula is read from the light rows),
-    however the lights are set up.
+    local viewer setting, however the lights are set up. The specular
+    formula is not a compiled bit: the light rows carry it
+    (lighting.pack_lights), and a render packs the scene's own.
     """
     from scanshade.shading import plan
 
     if scene is not None:
         local_viewer = scene.light_model.local_viewer
-        phong = scene.render.specular == "phong"
-    choices = plan.LOCAL_VIEWER | plan.REFLECTION
-    return ((plan.ALL_FEATURES & ~choices) | (plan.LOCAL_VIEWER if local_viewer else 0)
-            | (plan.REFLECTION if phong else 0))
+    return (plan.kernel_bits(plan.ALL_FEATURES) & ~plan.LOCAL_VIEWER) | (plan.LOCAL_VIEWER if local_viewer else 0)
 
 
 def render(scene):

@@ -123,7 +123,7 @@ def test_normals_that_cancel_fall_back_to_the_face_normal():
     from scanshade.shading.lighting import pack_lights, pack_material
     from scanshade.shading.pixels import row_planes, shade_pixels
 
-    lights = pack_lights([Light(position=(0.0, 0.0, 1.0, 0.0), space="eye")], np.eye(4))
+    lights = pack_lights([Light(position=(0.0, 0.0, 1.0, 0.0), space="eye")], np.eye(4), specular="blinn")
     mat = pack_material(Material(specular=(1.0, 1.0, 1.0), shininess=128.0))[None, :]
     attr = np.zeros((1, 4, 6), np.float32)
     attr[0, 1, :3] = [1e-45, 0.0, 0.0]            # the smallest float32: renormalizes to +x

@@ -35,7 +35,7 @@ def kernel(normals, points, material, lights, global_ambient=GLOBAL, phong=False
     points = np.atleast_2d(np.asarray(points, float))
     out = np.full((len(normals), 3), np.nan)
     call_lighting(light_vertices, normals, points, pack_material(material), np.zeros((0, 3)),
-                  pack_lights(lights, np.eye(4)), np.asarray(global_ambient, float), general_features(), out, 2)
+                  pack_lights(lights, np.eye(4), specular="blinn"), np.asarray(global_ambient, float), general_features(), out, 2)
     assert_finite_in_range(out, 0.0, 1.0)
     exact = (points.astype(np.float32) == points).all() and (normals.astype(np.float32) == normals).all()
     if exact:   # pixels carry float32 normals and positions: the same inputs only where those are exact
@@ -52,7 +52,7 @@ def pixel_kernel(normals, points, material, lights, global_ambient):
     out = np.full((1, n, 3), np.nan, np.float32)
     call_lighting(shade_pixels, row_planes(attrs), np.zeros((1, n), np.int32), np.zeros(1, np.int64),
                   np.zeros(1, bool), normals[:1].copy(), pack_material(material)[None, :],
-                  pack_lights(lights, np.eye(4)), np.asarray(global_ambient, float), general_features(),
+                  pack_lights(lights, np.eye(4), specular="blinn"), np.asarray(global_ambient, float), general_features(),
                   np.zeros(3, np.float32), out, 2)
     assert_finite_in_range(out, 0.0, 1.0)
     return out[0]
@@ -216,7 +216,7 @@ def test_directions_of_any_magnitude_pack_to_unit_vectors(scale):
     # |v|^2 underflows below 1e-154 and overflows above 1e154: the direction must survive both.
     light = Light(position=(0.0, 3.0 * scale, 4.0 * scale, 0.0), space="eye", spot_cutoff=30.0,
                   spot_direction=(0.0, -3.0 * scale, -4.0 * scale))
-    row = pack_lights([light], np.eye(4))[0]
+    row = pack_lights([light], np.eye(4), specular="blinn")[0]
     np.testing.assert_allclose(row[0:3], [0.0, 0.6, 0.8], rtol=1e-15)
     np.testing.assert_allclose(row[13:16], [0.0, -0.6, -0.8], rtol=1e-15)
     # lit head-on along that direction: the diffuse n.s = 1, inside the spot's cone

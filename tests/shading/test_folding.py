@@ -57,6 +57,22 @@ def test_branches_of_inlined_helpers_fold_too():
         call_variant(_inlined_switch, 1, 1.5, 4)
 
 
-def test_bits_that_are_not_literal_are_left_to_run_time():
-    # called the plain way with a non-literal int, literally() asks for the literal again
+@njit(cache=True, pipeline_class=PlanCompiler)
+def _chained(x, features):
+    literally(features)
+    on = (features & SQUARE) != 0 and x > 0.0
+    mask = 4 if on else NEGATE
+    if (mask & 4) != 0:     # known only once the branch on `on` is gone (without SQUARE)
+        return x + "ill-typed"
+    return x
+
+
+def test_a_fold_that_a_prune_made_possible_is_made():
+    assert call_variant(_chained, 1, 2.0, 0) == 2.0
+    with pytest.raises(TypingError):    # `on` is x > 0, known at run time only
+        call_variant(_chained, 1, 2.0, SQUARE)
+
+
+def test_a_plain_call_is_compiled_for_the_literal_too():
+    # called the ordinary way, with an int, literally() has Numba compile for the literal value
     assert _switched(np.float64(2.0), SQUARE) == 4.0

@@ -17,7 +17,7 @@ def kernel_colors(normals, points, mat, lights, view, global_ambient, local_view
     formula a switch in the light rows."""
     features = plan.kernel_bits(plan.ALL_FEATURES) & ~(0 if local_viewer else plan.LOCAL_VIEWER)
     out = np.empty((len(normals), 3))
-    rows = pack_lights(lights, view, "phong" if phong_specular else "blinn")
+    rows = pack_lights(lights, view, specular="phong" if phong_specular else "blinn")
     call_variant(light_vertices, 6, normals, points, pack_material(mat), np.zeros((0, 3)), rows,
                  np.array(global_ambient, float), features, out, 2)
     return out

@@ -70,7 +70,7 @@ def test_random_pixels_match_numpy_reference(local_viewer, phong_specular, color
         out = np.full((1, ids.shape[1], 3), np.nan, np.float32)     # as frames are: float32
         call_variant(shade_pixels, 8, row_planes(attrs), ids, face_material, back, face_normal,
                      np.vstack([pack_material(m) for m in mats]),
-                     pack_lights(lights, VIEW, "phong" if phong_specular else "blinn"), np.array(ambient),
+                     pack_lights(lights, VIEW, specular="phong" if phong_specular else "blinn"), np.array(ambient),
                      features, BACKGROUND, out, 2)
         want = expected(attrs, ids, face_normal, back, mats, lights, ambient, local_viewer, phong_specular)
         np.testing.assert_allclose(out[0], want, atol=1e-7, rtol=0)    # float32's rounding, 6e-8, and no more
@@ -89,7 +89,7 @@ SIMD_PROBE = textwrap.dedent("""
 
     # the teapot's plan: a local light, a highlight, the global ambient
     features = plan.LOCAL_LIGHTS | plan.SPECULAR | plan.GLOBAL_AMBIENT
-    lights = pack_lights([Light(position=(0.0, 0.0, 3.0, 1.0), space="eye")], np.eye(4))
+    lights = pack_lights([Light(position=(0.0, 0.0, 3.0, 1.0), space="eye")], np.eye(4), specular="blinn")
     args = (np.zeros((2, 6, 8), np.float32), np.zeros((2, 8), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
             np.zeros((1, 3)), pack_material(Material(specular=(1.0, 1.0, 1.0)))[None, :], lights, np.ones(3),
             features, np.ones(3, np.float32), np.empty((2, 8, 3), np.float32), 2)

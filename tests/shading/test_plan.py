@@ -74,8 +74,8 @@ IR_PROBE = textwrap.dedent("""
     from scanshade.shading.lighting import light_vertices, pack_lights, pack_material
     from scanshade.shading.variants import call_variant
 
-    lights = pack_lights([Light(position=(1.0, 1.0, 1.0, 0.0))], np.eye(4))
-    for features in (0, plan.ALL_FEATURES):
+    lights = pack_lights([Light(position=(1.0, 1.0, 1.0, 0.0))], np.eye(4), specular="blinn")
+    for features in (0, plan.kernel_bits(plan.ALL_FEATURES)):    # the full variant the pipeline runs
         args = (np.ones((4, 3)), np.ones((4, 3)), pack_material(Material()), np.zeros((0, 3)), lights,
                 np.ones(3), features, np.empty((4, 3)), 2)
         call_variant(light_vertices, 6, *args)
@@ -93,7 +93,7 @@ def test_the_diffuse_only_variant_has_no_pow_sqrt_or_division(tmp_path):
     # diffuse only, a directional light: no power (specular, spot exponent), no square root
     # (light distance, halfway vector, local viewer), no division (attenuation, normalizing)
     assert rows[0] == [0, 0, 0]
-    pow_full, sqrt_full, div_full = rows[ALL_FEATURES]
+    pow_full, sqrt_full, div_full = rows[plan.kernel_bits(ALL_FEATURES)]
     assert pow_full >= 2 and sqrt_full >= 2 and div_full >= 2
 
 

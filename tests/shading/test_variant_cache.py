@@ -14,7 +14,7 @@ from scanshade.scene.model import Light, Material
 from scanshade.shading import plan
 from scanshade.shading.lighting import lit_vertices, light_vertices, pack_lights, pack_material
 
-lights = pack_lights([Light(position=(0.0, 0.0, 3.0, 1.0), space="eye")], np.eye(4))
+lights = pack_lights([Light(position=(0.0, 0.0, 3.0, 1.0), space="eye")], np.eye(4), specular="blinn")
 normals, points = np.tile([0.0, 0.0, 1.0], (4, 1)), np.zeros((4, 3))
 colors = lit_vertices(normals, points, pack_material(Material()), np.zeros((0, 3)), lights, np.full(3, 0.2),
                       plan.LOCAL_LIGHTS | plan.GLOBAL_AMBIENT)

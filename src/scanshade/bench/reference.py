@@ -568,7 +568,7 @@ def _first_visible(scene, rays: RaySetup, s, normals) -> _Hits:
 
 def _light(scene, rays: RaySetup, normals, points, material, colors):
     """light_vertices, called as the pipeline calls it: the same kernel, the same plan of terms."""
-    lights = pack_lights(scene.lights, rays.view, scene.render.specular)
+    lights = pack_lights(scene.lights, rays.view, specular=scene.render.specular)
     return lit_vertices(normals, points, material, colors, lights,
                         np.asarray(scene.light_model.ambient, dtype=np.float64), make_plan(scene).features)
 

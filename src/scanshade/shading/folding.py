@@ -83,22 +83,29 @@ def fold_bits(func_ir, args) -> int:
     return count
 
 
+def _branches(func_ir) -> int:
+    return sum(isinstance(block.body[-1], ir.Branch) for block in func_ir.blocks.values())
+
+
 @register_pass(mutates_CFG=True, analysis_only=False)
 class FoldPlanBits(FunctionPass):
     _name = "scanshade_fold_plan_bits"
 
-    def __init__(self):
+    def __init__(self):     # abstract in FunctionPass
         FunctionPass.__init__(self)
 
     def run_pass(self, state):
         changed = False
-        while fold_bits(state.func_ir, state.args):
+        while True:
+            folded = fold_bits(state.func_ir, state.args)
+            branches = _branches(state.func_ir)
             dead_branch_prune(state.func_ir, state.args)
+            if not folded and _branches(state.func_ir) == branches:
+                return changed
             # A pruned block's assignments are gone: a variable it and a live block both assigned
             # now has one definition, and may fold in the next round.
             state.func_ir._definitions = build_definitions(state.func_ir.blocks)
             changed = True
-        return changed
 
 
 class PlanCompiler(CompilerBase):

@@ -62,9 +62,10 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return scaled / np.linalg.norm(scaled)
 
 
-def pack_lights(lights, view: np.ndarray, specular: str = "blinn") -> np.ndarray:
+def pack_lights(lights, view: np.ndarray, *, specular: str) -> np.ndarray:
     """Lights in eye space (the contract's Spaces), one row each; `specular` is [render] specular,
-    the halfway vector ("blinn") or the reflection vector ("phong")."""
+    the halfway vector ("blinn") or the reflection vector ("phong"), which the kernels read here
+    (L_REFLECT) and not from the plan's bits."""
     rows = np.zeros((len(lights), LIGHT_WIDTH))
     for i, light in enumerate(lights):   # at most 8: a loop over lights, not over vertices
         pos = np.asarray(light.position, dtype=np.float64)
@@ -188,8 +189,9 @@ def pixel_normal(nx, ny, nz, f, face_normal, face_back):
 
 # Not inline="always": Numba compiles it once per plan as a function of its own (the bits arrive as a
 # literal and fold away before typing, shading/folding.py) instead of copying its body into
-# light_vertices' parallel loop and analysing it there again, 1.3 s a variant instead of 3.1 s. LLVM inlines it where it is small (the diffuse-only
-# plan: tests/shading/test_plan.py); elsewhere a call per vertex measured no slower.
+# light_vertices' parallel loop and analysing it there again, 1.3 s a variant instead of 3.1 s.
+# LLVM inlines it where it is small (the diffuse-only plan: tests/shading/test_plan.py); elsewhere
+# a call per vertex measured no slower.
 @njit(cache=True, error_model="numpy", pipeline_class=PlanCompiler)
 def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
                 lights, global_ambient, features):
@@ -236,7 +238,7 @@ def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, 
     return _clamp01(r), _clamp01(g), _clamp01(b)
 
 
-@njit(cache=True, parallel=True, error_model="numpy", pipeline_class=PlanCompiler)
+@njit(cache=True, parallel=True, error_model="numpy")
 def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambient, features, out, n_lanes):
     """out[v] = the clamped color at every vertex (Gouraud's and flat's input).
 

@@ -13,9 +13,9 @@ passes:
    one plane per quantity;
 2. per light, one loop over the chunk adds that light's term to the sums.
    Its body has no branch and no call: the guards are selects, the
-   per-light switches (local, spot, attenuated, specular, the
-   reflection vector) and the material are loop invariants, the light vector comes from
-   vecmath.direction and the powers from vecmath.power, so LLVM
+   per-light switches (local, spot, attenuated, specular, reflection
+   vector) and the material are loop invariants, the light vector comes
+   from vecmath.direction and the powers from vecmath.power, so LLVM
    vectorizes it (4 doubles an instruction with 256-bit vectors);
 3. scatter: the clamped sums to the chunk's pixels.
 
@@ -58,7 +58,7 @@ def row_planes(attrs: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(attrs, np.float32).transpose(0, 2, 1))
 
 
-@njit(cache=True, parallel=True, error_model="numpy", pipeline_class=PlanCompiler)
+@njit(cache=True, parallel=True, error_model="numpy")
 def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
                  global_ambient, features, background, out, n_lanes):
     """Light every covered pixel from its interpolated normal and position; the rest get the background.

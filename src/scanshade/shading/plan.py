@@ -1,21 +1,21 @@
 """The effect plan: which terms of the lighting equation a scene needs.
 
 Anything that is zero or off is not computed at all (not multiplied by
-zero): the lighting kernels take the plan's feature bits as a compile-time
-constant (Numba literal dispatch), so a term whose bit is clear is absent
-from the machine code; shading/folding.py drops it before Numba types the
-kernel, so it costs no compile time either. Specialization is on one
-scene-level set of bits,
-with the number of lights a run-time loop bound: a handful of variants in
-practice, cached on disk like every kernel, never one per light setup.
-Within a variant, per-light facts (this light is a spot, this one is not)
-are run-time flags in the packed light row, tested once per light and
-point, outside the arithmetic they guard. So is the specular formula,
-the halfway or the reflection vector (REFLECTION, in the plan for
---explain but not compiled in: kernel_bits): the two are the same amount
-of work, and as a switch the Phong pixel loop measured within 1 % of the
-specialized code (the teapot at 1920x1080, 9.3 against 9.2 ms on one
-thread), while a scene drawn both ways compiles one variant, not two.
+zero): the lighting kernels take the plan's feature bits as a
+compile-time constant (Numba literal dispatch), so a term whose bit is
+clear is absent from the machine code; shading/folding.py drops it
+before Numba types the kernel, so it costs no compile time either.
+Specialization is on one scene-level set of bits, with the number of
+lights a run-time loop bound: a handful of variants in practice, cached
+on disk like every kernel, never one per light setup. Within a variant,
+per-light facts (this light is a spot, this one is not) are run-time
+flags in the packed light row, tested once per light and point, outside
+the arithmetic they guard. So is the specular formula, the halfway or
+the reflection vector (REFLECTION, in the plan for --explain but not
+compiled in: kernel_bits): the two are the same amount of work, and as a
+switch the Phong pixel loop measured within 1 % of the specialized code
+(the teapot at 1920x1080, 9.3 against 9.2 ms on one thread), while a
+scene drawn both ways compiles one variant, not two.
 
 The effects (shadows, textures, transparency, the separate specular color)
 have bits of their own. They are not terms to skip but passes to run, so
