@@ -131,7 +131,7 @@ def mesa_timer():
 
 def _mesa_frame(GL, GLU, osmesa, scene, size):
     import gl_reference as ref
-    from scanshade.pipeline import object_mesh
+    from scanshade.assets import object_mesh
 
     width, height = size
     buffer = np.zeros((height, width, 4), np.uint8)

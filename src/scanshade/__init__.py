@@ -6,8 +6,7 @@
 """
 
 from scanshade import _numba_setup  # noqa: F401  (a writable kernel cache before any kernel)
-
-__version__ = "0.1.0"
+from scanshade.version import __version__
 
 __all__ = ["__version__", "load_scene", "render", "Scene", "SceneError"]
 

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import scanshade
+from scanshade import assets
 from scanshade.effects import textures
 from scanshade.errors import SceneError
 from scanshade.geometry.primitives import make_primitive
@@ -200,7 +201,7 @@ def test_texel_boundaries_stay_straight_lines_in_perspective(tmp_path, axis):
 # --- the sampler's rules -------------------------------------------------------------------------
 
 def _sample(pixels, u, v, mode="bilinear"):
-    tex = textures.Texture(np.ascontiguousarray(pixels, np.float32), "t")
+    tex = assets.Texture(np.ascontiguousarray(pixels, np.float32), "t")
     packed = textures.TextureSet.pack([tex])
     uv = np.array([[u, v]], np.float32)
     return textures.sample(uv, 0, np.zeros(1, np.int32), np.zeros(1, np.int64), 1, 1, np.zeros(1, np.int64),
@@ -237,7 +238,7 @@ def test_bottom_row_of_the_file_is_v_0(tmp_path):
 def test_mipmaps_are_2x2_box_filters_down_to_one_texel():
     rng = np.random.default_rng(7)
     pixels = rng.random((8, 4, 4)).astype(np.float32)
-    levels = textures.mipmaps(pixels)
+    levels = assets.mipmaps(pixels)
     assert [lv.shape[:2] for lv in levels] == [(8, 4), (4, 2), (2, 1), (1, 1)]
     np.testing.assert_allclose(levels[1][1, 0], pixels[2:4, 0:2].mean(axis=(0, 1)), atol=1e-6)
     np.testing.assert_allclose(levels[2][0, 0], pixels[0:4, 0:4].mean(axis=(0, 1)), atol=1e-6)

@@ -5,7 +5,7 @@ check is to ask OpenGL for the same picture. This module draws a loaded
 Scene with OpenGL's own state machine: glOrtho / gluPerspective, gluLookAt,
 glTranslate / glRotate / glScale, glLight, glLightModel, glMaterial,
 glShadeModel, glFrontFace, glCullFace. Only the triangles are shared: both
-renderers draw the arrays of scanshade.pipeline.object_mesh, so the
+renderers draw the arrays of scanshade.assets.object_mesh, so the
 comparison tests transforms, lighting, interpolation and rasterization, not
 the tessellation of the built-in primitives.
 
@@ -369,7 +369,7 @@ def _draw_arrays(GL, positions, normals, colors, faces):
 
 
 def _mesh_arrays(obj, index, scene):
-    from scanshade.pipeline import object_mesh
+    from scanshade.assets import object_mesh
 
     mesh = object_mesh(obj, index, scene)
     # Own contiguous copies: the pipeline may share its (read-only) arrays, and

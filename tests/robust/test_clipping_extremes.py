@@ -20,7 +20,7 @@ from robusthelp import assert_finite_in_range, cover_once, examples, polygon_sid
 from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 
 import scanshade
-from scanshade import pipeline
+from scanshade import frame, plain
 from scanshade.geometry import transform
 from scanshade.geometry.clip import GUARD_PX, clip_triangles
 from scanshade.pipeline import RenderStats
@@ -37,7 +37,7 @@ def cross2(a, b):
 def to_window(pos, tris):
     """Clip and divide as the pipeline does: snapped window x, y, and z, 1/w, with the clipped triangles."""
     pos, _, out, src = clip_triangles(pos, np.zeros((len(pos), 0)), tris, W, H)
-    xs, ys, zs, iws = pipeline._window(pos, W, H)
+    xs, ys, zs, iws = frame.window(pos, W, H)
     used = np.unique(out)
     if len(used):
         assert np.isfinite(zs[used]).all() and np.isfinite(iws[used]).all() and (iws[used] > 0).all()
@@ -195,9 +195,9 @@ def scene(data):
 def buffers(sc):
     """The depth and id buffers of an unlit frame, through the pipeline's own stages."""
     view, proj = transform.camera_matrices(sc.camera, sc.render.width, sc.render.height)
-    parts = [pipeline._object_part(o, i, sc, view, proj) for i, o in enumerate(sc.objects)]
+    parts = [frame.object_part(o, i, sc, view, proj) for i, o in enumerate(sc.objects)]
     items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
-    depth, _, ids = pipeline._fill(items, sc, RenderStats(), perspective=True)
+    depth, _, ids = plain.fill(items, sc, RenderStats(), perspective=True)
     return depth, ids
 
 

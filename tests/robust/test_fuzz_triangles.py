@@ -18,7 +18,7 @@ from hypothesis import given, strategies as st
 from robusthelp import covered_exact, examples, lattice_slivers, raster_fixed, snapped, thin_triangles
 from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 
-from scanshade import pipeline
+from scanshade import frame
 from scanshade.geometry.clip import clip_triangles
 
 W, H = 24, 20
@@ -64,7 +64,7 @@ def test_random_triangles_never_crash_nor_leave_their_coverage(batch, perspectiv
     attrs = np.random.default_rng(seed).uniform(-1.0, 1.0, (len(pos), 2))
     with np.errstate(all="ignore"):          # inf - inf in the clipper's distances, on purpose
         cpos, cattr, ctris, src = clip_triangles(pos, attrs, tris, W, H)
-        xs, ys, zs, iws = pipeline._window(cpos, W, H)
+        xs, ys, zs, iws = frame.window(cpos, W, H)
     used = np.unique(ctris)
     if len(used):
         assert np.isfinite(cpos[used]).all() and (cpos[used, 3] > 0).all()

@@ -23,7 +23,7 @@ from scipy.spatial import ConvexHull
 from robusthelp import cover_once, examples, exact_count, polygon_sides, snapped
 from robusthelp import one_thread  # noqa: F401  (autouse: the module's kernels on one thread)
 
-from scanshade import pipeline
+from scanshade import frame
 from scanshade.geometry import transform
 from scanshade.geometry.clip import clip_triangles
 from scanshade.scene.load import scene_from_dict
@@ -171,9 +171,9 @@ def window_triangles(data, folder, cull):
     data = dict(data, render=dict(data["render"], cull=cull))
     scene = scene_from_dict(data, str(Path(folder) / "scene.toml"), Path(folder))
     view, proj = transform.camera_matrices(scene.camera, W, H)
-    part = pipeline._object_part(scene.objects[0], 0, scene, view, proj)
+    part = frame.object_part(scene.objects[0], 0, scene, view, proj)
     pos, _, tris, _ = clip_triangles(part.clip, np.zeros((len(part.clip), 0)), part.faces, W, H)
-    xs, ys, _, _ = pipeline._window(pos, W, H)
+    xs, ys, _, _ = frame.window(pos, W, H)
     return np.column_stack((xs, ys)), tris
 
 

@@ -98,3 +98,14 @@ def test_what_the_fingerprints_leave_out_is_typed_the_slow_way():
     assert call_variant(_pair, 1, 3, 1) == (3, 1)
     assert call_variant(_pair, 1, 2**63, 1) == (2**63, 1)      # a uint64 variant of its own
     assert len(_pair.overloads) == 2
+
+
+def test_numbas_private_fingerprint_is_there_and_tells_types_apart():
+    # call_variant's fast lookup rests on numba._dispatcher.compute_fingerprint (private).
+    from scanshade.shading import variants
+
+    assert variants.compute_fingerprint is not None
+    a, b = np.zeros(3), np.ones(5)
+    fp = variants.compute_fingerprint
+    assert fp(a) == fp(b)
+    assert len({fp(a), fp(a.astype(np.float32)), fp(a[::2]), fp(np.zeros((2, 2))), fp(3), fp(3.0)}) == 6

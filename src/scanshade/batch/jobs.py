@@ -41,7 +41,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
-from scanshade import __version__
+from scanshade.version import __version__
 from scanshade.errors import ScanshadeError
 
 LEDGER_NAME = ".scanshade-batch.json"

@@ -2,6 +2,9 @@
 
 pipeline.py hands a frame over to render_effects when its plan has an
 effect bit that the mode uses; a frame without one never comes here.
+Everything a pass starts from comes in as arguments or from below: the
+objects' parts and the frame's lighting (frame.py), the meshes
+(assets.py), the rasterizer and the shading kernels.
 
 1. Shadow maps (lit modes, SHADOWS): each shadow-casting light's depth,
    from every opaque object (effects/shadows.py).
@@ -37,8 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scanshade.assets import object_mesh
 from scanshade.effects import blend, shadows, textures
 from scanshade.errors import SceneError
+from scanshade.frame import cleared_frame, flat_inputs, unlit_colors, window
 from scanshade.geometry.clip import clip_triangles
 from scanshade.raster import framebuffer
 from scanshade.raster.scanline import rasterize
@@ -91,12 +96,12 @@ class _Layout:
 class _Context:
     """What shading a fragment needs, for every pass of the frame."""
 
-    def __init__(self, mode, scene, parts, frame, plan):
+    def __init__(self, mode, scene, parts, lighting, plan):
         self.mode = mode
         self.scene = scene
-        self.frame = frame
+        self.lighting = lighting
         # TRANSPARENCY decides passes, not arithmetic: kept out of the kernels' variants.
-        self.features = frame.features & ~TRANSPARENCY
+        self.features = lighting.features & ~TRANSPARENCY
         if mode not in LIT:
             self.features &= ~(SHADOWS | SEPARATE_SPECULAR)
         self.plan = plan
@@ -165,7 +170,7 @@ def _terms(ctx, normals, points, material, colors):
     if len(normals):
         call_variant(light_vertex_terms, 8, np.ascontiguousarray(normals, dtype=np.float64),
                      np.ascontiguousarray(points, dtype=np.float64), material,
-                     np.ascontiguousarray(colors, dtype=np.float64), ctx.frame.lights, ctx.frame.ambient,
+                     np.ascontiguousarray(colors, dtype=np.float64), ctx.lighting.lights, ctx.lighting.ambient,
                      ctx.shadow_slot, ctx.n_slots, kernel_bits(ctx.features), out,
                      work=blocks(len(normals), VERTEX_BLOCK))
     return out
@@ -199,15 +204,8 @@ def _gouraud_item(ctx, part, uvs, face):
 
 
 def _flat_item(ctx, part, uvs, face):
-    """Terms once per face (pipeline._flat_colors' points and normals), on three corners of their own."""
-    sign = np.where(part.back, -1.0, 1.0)[:, None]
-    if ctx.scene.render.flat_at == "centroid":
-        points, normals = part.eye[part.faces].mean(axis=1), part.face_normals * sign
-        colors = part.colors[part.faces].mean(axis=1) if len(part.colors) else part.colors
-    else:
-        last = part.faces[:, 2]
-        points, normals = part.eye[last], part.normals[last] * sign
-        colors = part.colors[last] if len(part.colors) else part.colors
+    """Terms once per face (the plain flat mode's points and normals), on three corners of their own."""
+    points, normals, colors = flat_inputs(part, ctx.scene.render.flat_at)
     terms = _terms(ctx, normals, points, part.material, colors)
     if part.back.any():
         terms = np.where(part.back[:, None], _terms(ctx, normals, points, part.back_material, colors), terms)
@@ -218,9 +216,7 @@ def _flat_item(ctx, part, uvs, face):
 
 
 def _unlit_item(ctx, part, uvs, face):
-    from scanshade.pipeline import _unlit_colors
-
-    face["color"] = np.ascontiguousarray(_unlit_colors(part), dtype=np.float64)
+    face["color"] = np.ascontiguousarray(unlit_colors(part), dtype=np.float64)
     attrs = uvs if ctx.layout.uv_col >= 0 else np.zeros((len(part.clip), 0))
     return _Item(part.clip, attrs, uvs, part.faces, face)
 
@@ -230,8 +226,6 @@ _ITEMS = {"phong": _phong_item, "gouraud": _gouraud_item, "flat": _flat_item, "u
 
 def _items(ctx, parts):
     """(opaque items, transparent items), each in the scene's order."""
-    from scanshade.pipeline import object_mesh
-
     opaque, transparent = [], []
     for index, (obj, part) in enumerate(zip(ctx.scene.objects, parts)):
         facts = ctx.plan.objects[index]
@@ -283,7 +277,7 @@ def _shade(ctx, batch: _Batch, attrs, faces, pixels):
     if ctx.mode == "phong":
         call_variant(shade_fragments, 13, attrs, faces, batch.face["material"], batch.face["back"],
                      batch.face["normal"], batch.face["colored"], ctx.materials, max(ctx.layout.color_col, 0),
-                     ctx.frame.lights, ctx.frame.ambient, ctx.shadow_slot, vis, texel, kernel_bits(ctx.features), color,
+                     ctx.lighting.lights, ctx.lighting.ambient, ctx.shadow_slot, vis, texel, kernel_bits(ctx.features), color,
                      work=blocks(n, FRAGMENT_BLOCK))
     elif ctx.mode in LIT:
         call_variant(combine_terms, 4, attrs, ctx.n_slots, vis, texel, kernel_bits(ctx.features), color)
@@ -301,13 +295,11 @@ def _shade(ctx, batch: _Batch, attrs, faces, pixels):
 # --- the passes --------------------------------------------------------------------------------
 
 def _to_window(batch, scene, stats):
-    from scanshade.pipeline import _window
-
     r = scene.render
     stats.triangles += len(batch.faces)
     pos, attrs, tris, src = clip_triangles(batch.clip, batch.attrs, batch.faces, r.width, r.height)
     stats.clipped_triangles += len(tris)
-    xs, ys, zs, iws = _window(pos, r.width, r.height)
+    xs, ys, zs, iws = window(pos, r.width, r.height)
     return xs, ys, zs, iws, attrs, tris, src.astype(np.int32)
 
 
@@ -357,29 +349,30 @@ def _transparent_pass(ctx, items, depth, color, stats):
 
 
 def _shadow_maps(ctx, parts, stats):
-    from scanshade.pipeline import object_mesh
-
     t = time.perf_counter()
     casters = [(part.eye, object_mesh(obj, i, ctx.scene).faces)
                for i, (obj, part) in enumerate(zip(ctx.scene.objects, parts))
                if not ctx.plan.objects[i]["transparent"]]
     receivers = np.vstack([part.eye for part in parts])
-    ctx.maps = shadows.build_maps(ctx.scene, ctx.frame.lights, ctx.plan.shadow_lights, casters, receivers)
+    ctx.maps = shadows.build_maps(ctx.scene, ctx.lighting.lights, ctx.plan.shadow_lights, casters, receivers)
     stats.add("raster", t)
 
 
-def render_effects(mode, parts, scene, frame, stats):
-    """The filled modes with effects: the frame in window order (row 0 at the bottom)."""
-    from scanshade.pipeline import _background
+def render_effects(mode, parts, lighting, stats):
+    """The filled modes with effects: a new frame in window order (row 0 at the bottom).
 
+    parts: every object's (frame.py: scene_parts); lighting: the frame's
+    (frame.py: Lighting), whose scene is drawn.
+    """
+    scene = lighting.scene
     plan = effect_plan.make_plan(scene)
-    ctx = _Context(mode, scene, parts, frame, plan)
+    ctx = _Context(mode, scene, parts, lighting, plan)
     if ctx.features & SHADOWS:
         _shadow_maps(ctx, parts, stats)
     t = time.perf_counter()
     opaque, transparent = _items(ctx, parts)
     stats.add("shade", t)
-    color = _background(scene)
+    color = cleared_frame(scene)
     depth = _opaque_pass(ctx, opaque, color, stats)
     _transparent_pass(ctx, transparent, depth, color, stats)
     return color

@@ -53,6 +53,7 @@ from scanshade.geometry import transform
 from scanshade.geometry.clip import clip_triangles
 from scanshade.raster.edges import snap
 from scanshade.raster.scanline import rasterize
+from scanshade.shading.lighting import L_DIR, L_POS
 from scanshade.shading.plan import shadow_map_kind
 
 MAX_SLOPE = 10.0          # tan of the steepest receiver angle the slope bias follows (84 degrees)
@@ -207,8 +208,6 @@ def build_maps(scene, packed_lights, slots_of_lights, casters, receivers) -> Sha
     (eye points (V, 3), faces (F, 3)) per opaque object; receivers: (M, 3)
     eye-space points of every object, which the maps are fit to.
     """
-    from scanshade.shading.lighting import L_DIR, L_POS
-
     caster_points = np.vstack([p for p, _ in casters]) if casters else np.zeros((0, 3))
     offsets = np.cumsum([0] + [len(p) for p, _ in casters])
     caster_faces = np.vstack([f + o for (_, f), o in zip(casters, offsets)]) if casters else np.zeros((0, 3), np.int64)

@@ -1,4 +1,6 @@
-"""Textures: mipmaps, the exact per-face derivatives of u and v, and the sampler.
+"""Textures: the packed texel set, the exact per-face derivatives of u and v, and the sampler.
+
+The images and their mipmaps are assets.py's (the effect plan reads them too).
 
 The contract's texture: the texel color multiplies the lit color
 (GL_MODULATE), v = 0 is the image's bottom row, texel centers at
@@ -29,94 +31,15 @@ still takes its level of detail from the perspective derivatives.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
 
-from scanshade.errors import SceneError
+from scanshade.assets import Texture
 
 FILTERS = {"nearest": 0, "bilinear": 1, "trilinear": 2}
 NO_TEXTURE = -1
-
-
-@dataclass(eq=False)
-class Texture:
-    """One image as the samplers see it, with its mipmaps made on first use."""
-
-    pixels: np.ndarray           # (H, W, 4) float32, bottom row first
-    label: str                   # for --explain: the file's name
-    _levels: list = field(default=None, repr=False)
-    _min_alpha: float = field(default=None, repr=False)
-
-    @property
-    def width(self) -> int:
-        return int(self.pixels.shape[1])
-
-    @property
-    def height(self) -> int:
-        return int(self.pixels.shape[0])
-
-    @property
-    def min_alpha(self) -> float:
-        if self._min_alpha is None:
-            self._min_alpha = float(self.pixels[..., 3].min())
-        return self._min_alpha
-
-    def levels(self) -> list[np.ndarray]:
-        if self._levels is None:
-            self._levels = mipmaps(self.pixels)
-        return self._levels
-
-
-_TEXTURES: dict = {}   # (id of the pixels, label) -> Texture: mipmaps made once per image
-
-
-def _texture(pixels: np.ndarray, label: str) -> Texture:
-    key = (id(pixels), label)
-    found = _TEXTURES.get(key)
-    if found is None or found.pixels is not pixels:
-        found = _TEXTURES[key] = Texture(pixels, label)
-        if len(_TEXTURES) > 32:
-            _TEXTURES.pop(next(iter(_TEXTURES)))
-    return found
-
-
-def object_texture(obj, index: int, scene) -> Texture | None:
-    """The object's texture: its `texture` key, else the image its OBJ's material names (map_Kd)."""
-    if obj.texture:
-        from scanshade.effects.images import read_image
-
-        try:
-            pixels = read_image(obj.texture)
-        except (OSError, ValueError) as error:   # changed on disk since the scene was loaded
-            raise SceneError(scene.source, f"object.{index}", "texture", f"cannot read {obj.texture}: {error}") from None
-        return _texture(pixels, Path(obj.texture).name)
-    if obj.mesh.path is None:
-        return None
-    from scanshade.pipeline import object_mesh
-
-    mesh = object_mesh(obj, index, scene)
-    if mesh.image is None:
-        return None
-    return _texture(mesh.image, f"{obj.mesh.path.name}'s map_Kd")
-
-
-def mipmaps(pixels: np.ndarray) -> list[np.ndarray]:
-    """The image and its mipmap chain down to 1 x 1, each level the 2 x 2 box filter of the one before."""
-    levels = [np.ascontiguousarray(pixels, dtype=np.float32)]
-    while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
-        levels.append(_halve(levels[-1]))
-    return levels
-
-
-def _halve(level: np.ndarray) -> np.ndarray:
-    h, w = level.shape[:2]
-    fy, fx = (2 if h > 1 else 1), (2 if w > 1 else 1)
-    h2, w2 = h // fy, w // fx
-    blocks = level[:h2 * fy, :w2 * fx].astype(np.float64).reshape(h2, fy, w2, fx, 4)
-    return np.ascontiguousarray(blocks.mean(axis=(1, 3)), dtype=np.float32)
 
 
 _PACKED: dict = {}   # texture ids -> (the textures, their TextureSet)

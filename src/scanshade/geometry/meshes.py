@@ -334,6 +334,9 @@ def _part_arrays(geometry, transform: np.ndarray) -> dict:
     Must run before anything asks trimesh for vertex_normals: it computes
     them on request and caches them where loaded ones are kept.
     """
+    # trimesh keeps a file's own normals only in its private cache, beside the ones it computes
+    # on request: the one place to tell them apart (tests/geometry/test_meshes.py,
+    # test_obj_normals_are_kept_exactly, fails if that changes).
     had_normals = "vertex_normals" in geometry._cache
     positions = np.asarray(geometry.vertices, dtype=np.float64)
     faces = np.asarray(geometry.faces, dtype=np.int64).reshape(-1, 3)
@@ -380,7 +383,7 @@ def _file_image(visual):
         image = getattr(material, "baseColorTexture", None)   # a glTF material
     if image is None:
         return None
-    from scanshade.effects.images import image_pixels
+    from scanshade.scene.images import image_pixels
 
     try:
         return image_pixels(image)

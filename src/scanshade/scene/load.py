@@ -147,7 +147,7 @@ def _texture(value, where) -> str:
         raise where.error(f"expected an image path (a string), got {_show(value)}")
     if not value:
         return value
-    from ..effects.images import read_image
+    from scanshade.scene.images import read_image
 
     path = Path(os.path.abspath(where.base_dir / value))
     try:

@@ -76,6 +76,8 @@ def fold_bits(func_ir, args) -> int:
             except _Unknown:
                 continue
             const = ir.Const(value, loc=stmt.loc)
+            # FunctionIR keeps its definitions in a private dict, and Numba's own passes edit it
+            # in place too; tests/shading/test_folding.py fails if that changes.
             definitions = func_ir._definitions[stmt.target.name]
             definitions[:] = [const if d is stmt.value else d for d in definitions]
             stmt.value = const

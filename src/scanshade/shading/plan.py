@@ -99,7 +99,7 @@ def object_facts(obj, index, scene) -> dict:
     """What the effects need to know of one object: its texture and whether it is blended."""
     texture = None
     if obj.texture or obj.mesh.path is not None:   # a primitive has no image of its own
-        from scanshade.effects.textures import object_texture
+        from scanshade.assets import object_texture   # opens a mesh file only when one is named
 
         texture = object_texture(obj, index, scene)
     alphas = [obj.material.alpha]

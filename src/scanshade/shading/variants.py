@@ -38,7 +38,10 @@ import numba
 import numpy as np
 from numba.core import types
 
-try:    # how Numba's own dispatcher tells argument types apart (C, private)
+# Numba's private C helper, used because it pays: it is how Numba's own dispatcher tells argument
+# types apart, in 4 us a call where typing them with numba.typeof takes 80 us.
+# tests/shading/test_variants.py fails if it goes or stops telling types apart.
+try:
     from numba._dispatcher import compute_fingerprint
 except ImportError:     # every call typed with numba.typeof, as correct and slower
     compute_fingerprint = None

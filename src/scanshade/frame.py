@@ -1,0 +1,130 @@
+"""What every pass of one frame starts from: the objects' parts, the lights, the window, the cleared frame.
+
+The plain passes (plain.py) and the effect passes (effects/passes.py)
+both draw from these, and neither reaches into the other or into
+pipeline.py, which only chooses the passes and runs them. A part is one
+object's geometry in eye and clip space after culling, with its packed
+materials; `Lighting` is the frame's packed lights and its effect plan's
+feature bits; `window` is the divide and viewport of the clipped
+vertices; `cleared_frame` the frame cleared to the background.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from scanshade.assets import object_mesh
+from scanshade.geometry import transform
+from scanshade.geometry.vertex import object_geometry
+from scanshade.kernelargs import as_input
+from scanshade.raster import framebuffer
+from scanshade.raster.edges import window_coords
+from scanshade.shading import lighting, plan
+from scanshade.shading.lighting import lit_vertices
+
+
+@dataclass
+class Part:
+    """One object's geometry in eye and clip space, after culling."""
+
+    clip: np.ndarray          # (V, 4)
+    eye: np.ndarray           # (V, 3) eye-space positions
+    normals: np.ndarray       # (V, 3) unit eye-space normals
+    faces: np.ndarray         # (F, 3)
+    face_normals: np.ndarray  # (F, 3) unit, out of the front face
+    back: np.ndarray          # (F,) True where a back face is lit as one (two-sided)
+    colors: np.ndarray        # (V, 3) vertex colors, or (0, 3)
+    material: np.ndarray      # packed front material
+    back_material: np.ndarray
+
+
+def object_part(obj, index, scene, view, proj) -> Part:
+    """Object `index` of the scene through the camera (view, proj), culled as [render] cull says."""
+    mesh = object_mesh(obj, index, scene)
+    modelview = view @ transform.model_matrix(obj.translate, obj.rotate, obj.scale)
+    clockwise = obj.front_face == "cw"
+    flip = clockwise != (np.linalg.det(modelview[:3, :3]) < 0)   # the face normal points out of front faces
+    eye, clip, normals, face_normals, front = object_geometry(
+        mesh.positions, mesh.normals, mesh.faces, modelview, proj, -1.0 if flip else 1.0, clockwise)
+    cull = scene.render.cull
+    keep = None if cull == "none" else (front if cull == "back" else ~front)
+    two_side = scene.light_model.two_side
+    colors = mesh.colors if (obj.vertex_colors and mesh.colors is not None) else np.zeros((0, 3))
+    material = lighting.pack_material(obj.material)
+    back_material = lighting.pack_material(obj.back_material or obj.material) if two_side else material
+    pick = (lambda a: a) if keep is None else (lambda a: a[keep])
+    back = ~pick(front) & two_side
+    return Part(clip=clip, eye=eye, normals=normals, faces=pick(mesh.faces), face_normals=pick(face_normals),
+                back=back, colors=np.ascontiguousarray(colors, dtype=np.float64),
+                material=material, back_material=back_material)
+
+
+def scene_parts(scene, view, proj) -> list[Part]:
+    """Every object's part, in the scene's order."""
+    return [object_part(o, i, scene, view, proj) for i, o in enumerate(scene.objects)]
+
+
+class Lighting:
+    """The per-frame constants the shading of every part needs: packed lights, ambient, feature bits."""
+
+    def __init__(self, scene, view, features=None):
+        self.scene = scene
+        self.lights = lighting.pack_lights(scene.lights, view, specular=scene.render.specular)
+        self.ambient = np.asarray(scene.light_model.ambient, dtype=np.float64)
+        if features is None:
+            self.features = plan.make_plan(scene).features
+        else:   # an explicit variant (the general path in tests); the scene's options still hold
+            self.features = (features & ~plan.CHOICES) | plan.scene_choices(scene)
+
+    def light(self, normals, points, material, colors):
+        """Colors of points lit by the frame's lights (shading/lighting.py: lit_vertices)."""
+        return lit_vertices(normals, points, material, colors, self.lights, self.ambient, self.features)
+
+
+def flat_inputs(part: Part, flat_at: str):
+    """Per face, the (points, normals, colors) that flat shading lights once.
+
+    `centroid`: the face's centroid and its face normal (the textbook's);
+    otherwise GL_FLAT's provoking (last) vertex with its own normal. Back
+    faces lit as such get the normal reversed.
+    """
+    sign = np.where(part.back, -1.0, 1.0)[:, None]
+    if flat_at == "centroid":
+        points, normals = part.eye[part.faces].mean(axis=1), part.face_normals * sign
+        colors = part.colors[part.faces].mean(axis=1) if len(part.colors) else part.colors
+    else:
+        last = part.faces[:, 2]
+        points, normals = part.eye[last], part.normals[last] * sign
+        colors = part.colors[last] if len(part.colors) else part.colors
+    return points, normals, colors
+
+
+def unlit_colors(part: Part) -> np.ndarray:
+    """(F, 3) colors of the unlit mode: the provoking vertex's color, else the material's diffuse."""
+    if len(part.colors):
+        return part.colors[part.faces[:, 2]]
+    diffuse = np.where(part.back[:, None], part.back_material[3:6], part.material[3:6])
+    return np.broadcast_to(diffuse, (len(part.faces), 3))
+
+
+def window(pos: np.ndarray, width: int, height: int):
+    """Divide and viewport of clipped vertices: snapped x, y; z; 1/w (raster/edges.py: window_coords)."""
+    n = len(pos)
+    xs, ys, zs, iws = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n), np.empty(n)
+    window_coords(as_input(pos, np.float64), float(width), float(height), xs, ys, zs, iws)
+    return xs, ys, zs, iws
+
+
+def background_rgb(scene) -> np.ndarray:
+    """The clear color, clamped as glClearColor clamps it."""
+    return np.clip(np.asarray(scene.render.background, np.float32), 0.0, 1.0)
+
+
+def cleared_frame(scene) -> np.ndarray:
+    """A new (height, width, 3) float32 frame cleared to the background."""
+    r = scene.render
+    frame = np.empty((r.height, r.width, 3), np.float32)
+    framebuffer.fill_color(frame, background_rgb(scene))
+    return frame

@@ -1,0 +1,164 @@
+"""The plain passes: a frame without effects, and the line modes.
+
+Every filled mode here is one pass of the scanline rasterizer into this
+thread's scratch buffers (raster/framebuffer.py: scratch):
+- gouraud: the vertex colors are the attributes, and the attribute buffer
+  is the frame itself (interpolated colors over the background);
+- phong: normal and eye position (and vertex color) in row planes, then
+  lit once per covered pixel (shading/pixels.py: shade_pixels);
+- flat and unlit: only the id buffer, then each face's one color
+  painted (shading/faces.py: paint_faces).
+The line modes draw edges by their own rasterizer (raster/lines.py),
+hidden-line over a depth-only pass with polygon offset.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from scanshade.frame import Part, background_rgb, cleared_frame, flat_inputs, unlit_colors, window
+from scanshade.geometry.clip import clip_segments, clip_triangles
+from scanshade.raster import framebuffer
+from scanshade.raster.scanline import rasterize
+from scanshade.raster.tasks import lanes
+from scanshade.shading import plan
+from scanshade.shading.faces import paint_faces
+from scanshade.shading.pixels import shade_pixels
+from scanshade.shading.variants import call_variant
+
+
+def _gouraud(part: Part, lighting):
+    """Vertex colors, and a second, back-lit copy of the vertices for back faces."""
+    front = lighting.light(part.normals, part.eye, part.material, part.colors)
+    if not part.back.any():
+        return part.clip, front, part.faces
+    back = lighting.light(-part.normals, part.eye, part.back_material, part.colors)
+    faces = np.where(part.back[:, None], part.faces + len(part.clip), part.faces)
+    return np.vstack((part.clip, part.clip)), np.vstack((front, back)), faces
+
+
+def _flat_colors(part: Part, lighting) -> np.ndarray:
+    """One color per face, computed before clipping so every clipped piece shares it."""
+    points, normals, colors = flat_inputs(part, lighting.scene.render.flat_at)
+    front = lighting.light(normals, points, part.material, colors)
+    if not part.back.any():
+        return front
+    back = lighting.light(normals, points, part.back_material, colors)
+    return np.where(part.back[:, None], back, front)
+
+
+def _phong_attributes(part: Part):
+    return np.hstack((part.normals, part.eye, part.colors)) if len(part.colors) else np.hstack((part.normals, part.eye))
+
+
+def _concat(items):
+    """Concatenate per-part (pos, attrs, faces) with vertex offsets."""
+    if len(items) == 1:
+        return items[0]
+    offset, faces = 0, []
+    for pos, _, f in items:
+        faces.append(f + offset)
+        offset += len(pos)
+    pos = np.vstack([i[0] for i in items])
+    attrs = np.vstack([i[1] for i in items])
+    return pos, attrs, np.vstack(faces) if faces else np.zeros((0, 3), np.int64)
+
+
+def fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, clear_attrs=0.0, image_rows=True,
+         planar=False):
+    """Clip, set up and rasterize (pos, attrs, faces) items into this thread's scratch depth and id buffers.
+
+    The buffers come back in image rows (row 0 at the top), or window rows;
+    attr_buf is the given one, or scratch too (in row planes with `planar`:
+    raster/scanline.py, rasterize). Returns (depth, attr_buf, id_buf).
+    """
+    r = scene.render
+    pos, attrs, faces = _concat(items)
+    stats.triangles += len(faces)
+    t = time.perf_counter()
+    pos, attrs, tris, src = clip_triangles(pos, attrs, faces, r.width, r.height)
+    xs, ys, zs, iws = window(pos, r.width, r.height)
+    t = stats.add("geometry", t)
+    stats.clipped_triangles += len(tris)
+    shape = (r.height, r.width)
+    if attr_buf is None:
+        if planar:
+            attr_buf = framebuffer.scratch("attr_planes", (r.height, attrs.shape[1], r.width), np.float32)
+        else:
+            attr_buf = framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32)
+    depth, attr_buf, id_buf, fragments = rasterize(
+        xs, ys, zs, iws, attrs, tris, src.astype(np.int32), width=r.width, height=r.height,
+        perspective=perspective, offset_factor=offset_factor, attr_buf=attr_buf,
+        depth=framebuffer.scratch("depth", shape, np.float32), id_buf=framebuffer.scratch("ids", shape, np.int32),
+        clear=True, clear_attrs=clear_attrs, image_rows=image_rows, planar=planar)
+    stats.add("raster", t)
+    stats.fragments += fragments
+    return depth, attr_buf, id_buf
+
+
+def _shade_phong(parts, lighting, attr_buf, id_buf, color, stats):
+    t = time.perf_counter()
+    materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
+    face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
+    call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
+                 np.vstack([p.face_normals for p in parts]), materials, lighting.lights, lighting.ambient,
+                 plan.kernel_bits(lighting.features), background_rgb(lighting.scene), color, lanes(len(color)))
+    stats.add("shade", t)
+    return color
+
+
+def draw_filled(mode, parts, lighting, stats, color):
+    """A filled mode (flat, gouraud, phong, unlit) without effects, drawn into color (image rows)."""
+    scene = lighting.scene
+    t = time.perf_counter()
+    perspective = scene.render.interpolation == "perspective"
+    if mode == "gouraud":   # the attribute buffer is the frame: interpolated colors over the background
+        items = [_gouraud(p, lighting) for p in parts]
+        stats.add("shade", t)
+        fill(items, scene, stats, perspective=perspective, attr_buf=color, clear_attrs=background_rgb(scene))
+        return color
+    if mode == "phong":
+        items = [(p.clip, _phong_attributes(p), p.faces) for p in parts]
+        stats.add("shade", t)
+        _, attr_buf, id_buf = fill(items, scene, stats, perspective=perspective, clear_attrs=None, planar=True)
+        return _shade_phong(parts, lighting, attr_buf, id_buf, color, stats)
+    colors = [_flat_colors(p, lighting) if mode == "flat" else unlit_colors(p) for p in parts]
+    face_colors = np.vstack(colors) if colors else np.zeros((0, 3))
+    items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+    t = stats.add("shade", t)
+    _, _, id_buf = fill(items, scene, stats, perspective=perspective)
+    t = time.perf_counter()
+    paint_faces(id_buf, np.ascontiguousarray(face_colors, dtype=np.float32), background_rgb(scene), color)
+    stats.add("shade", t)
+    return color
+
+
+def _edges(parts, scene, stats, color, depth):
+    from scanshade.raster.lines import draw_lines, triangle_edges
+
+    r = scene.render
+    for part in parts:
+        a, b = triangle_edges(part.faces)
+        p0, p1 = clip_segments(part.clip[a], part.clip[b], r.width, r.height)
+        e0, e1 = p0[:, :3] / p0[:, 3:], p1[:, :3] / p1[:, 3:]
+        sx, sy = r.width / 2.0, r.height / 2.0
+        stats.fragments += draw_lines((e0[:, 0] + 1) * sx, (e0[:, 1] + 1) * sy, (e0[:, 2] + 1) * 0.5,
+                                      (e1[:, 0] + 1) * sx, (e1[:, 1] + 1) * sy, (e1[:, 2] + 1) * 0.5,
+                                      color, depth if depth is not None else np.ones((1, 1), np.float32),
+                                      np.clip(np.asarray(r.line_color, dtype=np.float64), 0.0, 1.0), depth is not None)
+
+
+def draw_lines_mode(mode, parts, scene, stats) -> np.ndarray:
+    """wireframe or hidden-line: a new frame in window rows (row 0 at the bottom)."""
+    color = cleared_frame(scene)
+    if mode == "wireframe":
+        _edges(parts, scene, stats, color, None)
+        return color
+    empty = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+    depth, _, _ = fill(empty, scene, stats, perspective=False, offset_factor=1.0, image_rows=False)
+    t = time.perf_counter()
+    _edges(parts, scene, stats, color, depth)
+    stats.add("raster", t)
+    return color
