@@ -12,7 +12,7 @@ from pathlib import Path
 
 import click
 
-from scanshade.cliutil import fail, parse_size
+from scanshade.cliutil import fail, parse_size, stepping_option
 
 from scanshade import __version__
 from scanshade.errors import SceneError
@@ -40,7 +40,7 @@ def _print_stats(stats, load_s: float, write_s: float) -> None:
                f"fragments {stats.fragments}")
 
 
-def _explain(scene, shading, specular, size) -> None:
+def _explain(scene, overrides) -> None:
     from scanshade.pipeline import with_overrides
     from scanshade.scene.load import load_scene
     from scanshade.shading.plan import explain
@@ -48,7 +48,7 @@ def _explain(scene, shading, specular, size) -> None:
     try:
         loaded = load_scene(scene if scene is not None else builtin_scene_path())
         # The plan reads mesh files (an OBJ may bring its own texture): their errors are the scene's too.
-        text = explain(with_overrides(loaded, shading=shading, specular=specular, size=size))
+        text = explain(with_overrides(loaded, **overrides))
     except SceneError as error:
         fail(str(error))
     click.echo(text)
@@ -71,13 +71,14 @@ def main():
               help="Output file: .png (8-bit RGB) or .npy (float32 array).")
 @click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading.")
 @click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular.")
+@stepping_option()
 @click.option("--size", callback=parse_size, metavar="WxH", help="Override width and height, e.g. 1920x1080.")
 @click.option("--stats", is_flag=True, help="Print where the time went and what was drawn.")
 @click.option("--explain", is_flag=True,
               help="Print the effect plan: what is computed per light and object, and which kernel variant runs.")
 @click.option("--turntable", type=click.IntRange(min=1), metavar="N",
               help="N frames orbiting the camera about its target: OUTPUT is .gif (or .mp4).")
-def render(scene, output, shading, specular, size, stats, explain, turntable):
+def render(scene, output, shading, specular, stepping, size, stats, explain, turntable):
     """Render SCENE (a TOML file) to OUTPUT.
 
     Without SCENE, renders the built-in teapot program scene.
@@ -92,15 +93,16 @@ def render(scene, output, shading, specular, size, stats, explain, turntable):
 
     if output is None and not explain:
         raise click.UsageError("Missing option '-o' / '--output' (or give --explain alone to print the plan).")
+    overrides = {"shading": shading, "specular": specular, "stepping": stepping, "size": size}
     if explain:
-        _explain(scene, shading, specular, size)
+        _explain(scene, overrides)
         if output is None:
             return
     if turntable is not None:
         from scanshade.batch.turntable import turntable_command
 
         turntable_command(scene if scene is not None else builtin_scene_path(), output, turntable,
-                          shading=shading, specular=specular, size=size, stats=stats)
+                          stats=stats, **overrides)
         return
     suffix = output.suffix.lower()
     if suffix not in FORMATS:
@@ -115,7 +117,7 @@ def render(scene, output, shading, specular, size, stats, explain, turntable):
         loaded = load_scene(scene if scene is not None else builtin_scene_path())
         t1 = time.perf_counter()
         frame_stats = RenderStats()
-        image = render_scene(loaded, shading=shading, specular=specular, size=size, stats=frame_stats)
+        image = render_scene(loaded, stats=frame_stats, **overrides)
         t2 = time.perf_counter()
         write_atomic(output, encode(image, suffix))
         t3 = time.perf_counter()

@@ -1,10 +1,17 @@
-"""What every scanshade command shares: the WxH option and the one-line error exit."""
+"""What every scanshade command shares: the WxH and --stepping options, the one-line error exit."""
 
 from __future__ import annotations
 
 import sys
 
 import click
+
+from scanshade.scene.model import STEPPING_WAYS
+
+
+def stepping_option(help_text="Override [render] stepping: how values are carried down edges and across spans."):
+    """The --stepping option of render, batch, sweep and materials."""
+    return click.option("--stepping", type=click.Choice(STEPPING_WAYS), help=help_text)
 
 
 def parse_size(ctx, param, value):

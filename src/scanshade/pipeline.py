@@ -85,26 +85,27 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     return target
 
 
-def with_overrides(scene, *, shading=None, specular=None, size=None):
-    """The scene with [render] keys replaced (the CLI's --shading, --specular, --size)."""
-    changes = {}
-    if shading is not None:
-        changes["shading"] = shading
-    if specular is not None:
-        changes["specular"] = specular
+def with_overrides(scene, *, shading=None, specular=None, stepping=None, size=None):
+    """The scene with [render] keys replaced (the CLI's --shading, --specular, --stepping, --size).
+
+    None keeps the scene's own value; size is (width, height).
+    """
+    changes = {key: value for key, value in (("shading", shading), ("specular", specular), ("stepping", stepping))
+               if value is not None}
     if size is not None:
         changes["width"], changes["height"] = size
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **changes)) if changes else scene
 
 
-def render(scene, *, shading=None, specular=None, size=None, stats: RenderStats | None = None,
+def render(scene, *, shading=None, specular=None, stepping=None, size=None, stats: RenderStats | None = None,
            features: int | None = None, out: np.ndarray | None = None) -> np.ndarray:
     """Render a scene (from :func:`scanshade.load_scene`) to a (height, width, 3) float32 array.
 
-    ``shading``, ``specular`` and ``size=(width, height)`` override the
-    scene's [render] keys. Pass a :class:`RenderStats` to learn where the
-    time went, and ``out`` (a C-contiguous float32 array of the frame's
-    shape) to draw into it and save allocating a frame: a loop over frames
-    then reuses one buffer, as an OpenGL framebuffer is.
+    ``shading``, ``specular``, ``stepping`` and ``size=(width, height)``
+    override the scene's [render] keys. Pass a :class:`RenderStats` to
+    learn where the time went, and ``out`` (a C-contiguous float32 array
+    of the frame's shape) to draw into it and save allocating a frame: a
+    loop over frames then reuses one buffer, as an OpenGL framebuffer is.
     """
-    return render_frame(with_overrides(scene, shading=shading, specular=specular, size=size), stats, features, out)
+    scene = with_overrides(scene, shading=shading, specular=specular, stepping=stepping, size=size)
+    return render_frame(scene, stats, features, out)

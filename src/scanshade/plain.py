@@ -29,8 +29,8 @@ from scanshade.shading.pixels import shade_pixels
 from scanshade.shading.variants import call_variant
 
 
-def _gouraud(part: Part, lighting):
-    """Vertex colors, and a second, back-lit copy of the vertices for back faces."""
+def gouraud_vertices(part: Part, lighting):
+    """(clip, colors, faces): the part's lit vertex colors, and a back-lit copy of the vertices for back faces."""
     front = lighting.light(part.normals, part.eye, part.material, part.colors)
     if not part.back.any():
         return part.clip, front, part.faces
@@ -115,7 +115,7 @@ def draw_filled(mode, parts, lighting, stats, color):
     t = time.perf_counter()
     perspective = scene.render.interpolation == "perspective"
     if mode == "gouraud":   # the attribute buffer is the frame: interpolated colors over the background
-        items = [_gouraud(p, lighting) for p in parts]
+        items = [gouraud_vertices(p, lighting) for p in parts]
         stats.add("shade", t)
         fill(items, scene, stats, perspective=perspective, attr_buf=color, clear_attrs=background_rgb(scene))
         return color

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import click
 
-from scanshade.cliutil import fail, parse_size
+from scanshade.cliutil import fail, parse_size, stepping_option
 
 from scanshade.errors import SceneError
 
-from .jobs import Batch, BatchError, Job, Summary, cpu_count, scene_inputs
+from .jobs import Batch, BatchError, Job, Summary, cpu_count, overrides, scene_inputs
 
 # The render command's choices (kept here so that this module never imports the CLI's).
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
@@ -37,6 +37,7 @@ def _common(command):
         click.option("--size", callback=parse_size, metavar="WxH", help="Image size, e.g. 256x256."),
         click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading."),
         click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular."),
+        stepping_option(),
         click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
                      help=f"Worker processes (default: one per core, here {cpu_count()})."),
         click.option("--force", is_flag=True, help="Render every image, even those up to date."),
@@ -115,7 +116,7 @@ def _render_all(job_list: list[Job], out_dir: Path, force: bool, jobs: int | Non
 @_common
 @click.option("--materials", "extra", type=click.Path(dir_okay=False, path_type=Path),
               help="A TOML file of [material.NAME] tables to show after the presets.")
-def materials(out_dir, size, shading, specular, jobs, force, scheduler, extra):
+def materials(out_dir, size, shading, specular, stepping, jobs, force, scheduler, extra):
     """Render every material of the table on a sphere, and a labeled contact sheet.
 
     One PNG per material (NAME.png), in the table's order, then any user
@@ -131,7 +132,7 @@ def materials(out_dir, size, shading, specular, jobs, force, scheduler, extra):
 
     try:
         job_list = material_jobs(out_dir, extra=extra, size=size or (256, 256),
-                                 shading=shading or "phong", specular=specular)
+                                 shading=shading or "phong", specular=specular, stepping=stepping)
     except SceneError as error:
         fail(str(error))
     _render_all(job_list, out_dir, force, jobs, scheduler,
@@ -141,7 +142,7 @@ def materials(out_dir, size, shading, specular, jobs, force, scheduler, extra):
 @click.command()
 @click.argument("sweep_file", metavar="SWEEP.toml", type=click.Path(dir_okay=False, path_type=Path))
 @_common
-def sweep(sweep_file, out_dir, size, shading, specular, jobs, force, scheduler):
+def sweep(sweep_file, out_dir, size, shading, specular, stepping, jobs, force, scheduler):
     """Render a base scene at every point of a parameter grid, and a contact sheet.
 
     SWEEP.toml names a base scene ([base] scene = "file.toml", or an inline
@@ -159,12 +160,14 @@ def sweep(sweep_file, out_dir, size, shading, specular, jobs, force, scheduler):
         plan = load_sweep(sweep_file)
     except SceneError as error:
         fail(str(error))
-    job_list = sweep_jobs(plan, out_dir, shading=shading, specular=specular, size=size)
+    job_list = sweep_jobs(plan, out_dir, overrides(shading=shading, specular=specular, stepping=stepping, size=size))
     _render_all(job_list, out_dir, force, jobs, scheduler, sheet=sheet_labels(plan))
 
 
-def scene_jobs(scenes, out_dir: Path, *, shading=None, specular=None, size=None) -> list[Job]:
-    """One job per scene file, out_dir/STEM.png; a scene that does not load is a failed job."""
+def scene_jobs(scenes, out_dir: Path, keys: tuple = ()) -> list[Job]:
+    """One job per scene file, out_dir/STEM.png; a scene that does not load is a failed job.
+
+    keys: the jobs' overrides (jobs.overrides)."""
     from scanshade.scene.load import load_scene
 
     taken: dict[str, Path] = {}
@@ -181,8 +184,8 @@ def scene_jobs(scenes, out_dir: Path, *, shading=None, specular=None, size=None)
         except SceneError as error:
             jobs.append(Job(name=str(path), output=output, inputs=(path,), error=str(error)))
             continue
-        jobs.append(Job(name=str(path), output=output, scene=scene, shading=shading, specular=specular,
-                        size=size, inputs=(path, *scene_inputs(scene))))
+        jobs.append(Job(name=str(path), output=output, scene=scene, overrides=keys,
+                        inputs=(path, *scene_inputs(scene))))
     return jobs
 
 
@@ -190,7 +193,7 @@ def scene_jobs(scenes, out_dir: Path, *, shading=None, specular=None, size=None)
 @click.argument("scenes", nargs=-1, required=True, metavar="SCENE...",
                 type=click.Path(dir_okay=False, path_type=Path))
 @_common
-def batch(scenes, out_dir, size, shading, specular, jobs, force, scheduler):
+def batch(scenes, out_dir, size, shading, specular, stepping, jobs, force, scheduler):
     """Render many scene files, one image each: OUTPUT/STEM.png.
 
     A scene that does not load or render is reported with its reason and
@@ -200,5 +203,5 @@ def batch(scenes, out_dir, size, shading, specular, jobs, force, scheduler):
     Example:
       scanshade batch scenes/*.toml -o renders/ --size 320x240
     """
-    job_list = scene_jobs(scenes, out_dir, shading=shading, specular=specular, size=size)
+    job_list = scene_jobs(scenes, out_dir, overrides(shading=shading, specular=specular, stepping=stepping, size=size))
     _render_all(job_list, out_dir, force, jobs, scheduler)

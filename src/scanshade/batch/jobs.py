@@ -76,14 +76,17 @@ def scene_inputs(scene) -> tuple[Path, ...]:
     return tuple(obj.mesh.path for obj in scene.objects if obj.mesh.path is not None)
 
 
+def overrides(**keys) -> tuple:
+    """The (keyword, value) pairs of the keys given (not None), in a fixed order: a job's overrides."""
+    return tuple(sorted((key, value) for key, value in keys.items() if value is not None))
+
+
 @dataclass(frozen=True)
 class Task:
     """What a worker needs to make one image: picklable, and small."""
 
     scene: object
-    shading: str | None
-    specular: str | None
-    size: tuple[int, int] | None
+    overrides: tuple    # (keyword, value) pairs for pipeline.render: shading, specular, stepping, size
     suffix: str
 
 
@@ -94,9 +97,7 @@ class Job:
     name: str
     output: Path
     scene: object = None
-    shading: str | None = None
-    specular: str | None = None
-    size: tuple[int, int] | None = None
+    overrides: tuple = ()   # (keyword, value) pairs for pipeline.render (the commands' --size, --shading, ...)
     inputs: tuple[Path, ...] = ()
     error: str | None = None
 
@@ -104,11 +105,11 @@ class Job:
     def digest(self) -> str:
         # The scene's path only names it in messages; moving a folder redoes nothing.
         scene = dataclasses.replace(self.scene, path=None) if self.scene is not None else None
-        text = repr((__version__, scene, self.shading, self.specular, self.size, self.output.suffix.lower()))
+        text = repr((__version__, scene, self.overrides, self.output.suffix.lower()))
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
     def task(self) -> Task:
-        return Task(self.scene, self.shading, self.specular, self.size, self.output.suffix.lower())
+        return Task(self.scene, self.overrides, self.output.suffix.lower())
 
 
 # --- resumability -------------------------------------------------------------
@@ -192,7 +193,7 @@ def warm_tasks(jobs: Sequence[Job]) -> list[Task]:
     """One miniature per distinct lighting setup among the jobs, in job order."""
     tasks: dict[str, Task] = {}
     for job in jobs:
-        task = Task(_miniature(job.scene), job.shading, job.specular, None, ".npy")
+        task = Task(_miniature(job.scene), tuple(o for o in job.overrides if o[0] != "size"), ".npy")
         tasks.setdefault(repr(task), task)
         if len(tasks) >= WARM_LIMIT:
             break
@@ -219,7 +220,7 @@ def render_task(task: Task, threads: int | None = None) -> tuple[bool, bytes | s
         from scanshade.output import encode
         from scanshade.pipeline import render
 
-        image = render(task.scene, shading=task.shading, specular=task.specular, size=task.size)
+        image = render(task.scene, **dict(task.overrides))
         return True, encode(image, task.suffix)
     except ScanshadeError as error:
         return False, str(error)

@@ -260,9 +260,10 @@ def load_sweep(path: str | Path) -> Sweep:
     return Sweep(path=path, axes=axes, points=tuple(points), inputs=(path, *base_file))
 
 
-def sweep_jobs(sweep: Sweep, out_dir: Path, *, shading=None, specular=None, size=None) -> list[Job]:
+def sweep_jobs(sweep: Sweep, out_dir: Path, keys: tuple = ()) -> list[Job]:
+    """One job per point of the sweep; keys: the jobs' overrides (jobs.overrides)."""
     return [Job(name=f"{sweep.path.name} {sweep.label(p)}", output=Path(out_dir) / sweep.output_name(p),
-                scene=p.scene, shading=shading, specular=specular, size=size,
+                scene=p.scene, overrides=keys,
                 inputs=sweep.inputs + scene_inputs(p.scene))
             for p in sweep.points]
 

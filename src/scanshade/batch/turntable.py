@@ -42,13 +42,12 @@ def frame_scenes(scene, frames: int) -> list:
             for k in range(frames)]
 
 
-def render_frames(scene, frames: int, *, shading=None, specular=None, size=None) -> list[np.ndarray]:
-    """uint8 (h, w, 3) frames of the turntable."""
+def render_frames(scene, frames: int, **overrides) -> list[np.ndarray]:
+    """uint8 (h, w, 3) frames of the turntable; overrides: render's (shading, specular, stepping, size)."""
     from scanshade.output import to_uint8
     from scanshade.pipeline import render
 
-    return [to_uint8(render(s, shading=shading, specular=specular, size=size))
-            for s in frame_scenes(scene, frames)]
+    return [to_uint8(render(s, **overrides)) for s in frame_scenes(scene, frames)]
 
 
 def has_mp4() -> bool:
@@ -118,8 +117,7 @@ def _check_output(output: Path) -> None:
         _fail(f"{output}: the folder {str(output.parent)!r} does not exist")
 
 
-def turntable_command(scene_path: Path, output: Path, frames: int, *, shading=None, specular=None,
-                      size=None, stats: bool = False) -> None:
+def turntable_command(scene_path: Path, output: Path, frames: int, *, stats: bool = False, **overrides) -> None:
     """`scanshade render SCENE --turntable N -o out.gif`: errors as the render command's."""
     import click
 
@@ -130,7 +128,7 @@ def turntable_command(scene_path: Path, output: Path, frames: int, *, shading=No
     try:
         start = time.perf_counter()
         scene = load_scene(scene_path)
-        images = render_frames(scene, frames, shading=shading, specular=specular, size=size)
+        images = render_frames(scene, frames, **overrides)
         write_animation(output, images)
     except SceneError as error:
         _fail(str(error))

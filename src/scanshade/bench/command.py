@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 
 from scanshade.cliutil import fail, parse_size
+from scanshade.scene.model import STEPPING_WAYS
 
 MODES = ("flat", "gouraud", "phong")
 DEFAULT_TESSELLATIONS = "8,16,32,64,128,256"
@@ -47,10 +48,8 @@ def _tessellations(ctx, param, value):
 
 
 
-def _run_with_progress(scene, modes, tessellations, size, repeat):
-    from scanshade.bench.run import bench_steps, run_bench
-
-    total = bench_steps(modes, tessellations, repeat)
+def _with_progress(total, work):
+    """work(on_step) under a progress bar of `total` steps."""
     with click.progressbar(length=total, label="bench", file=sys.stderr,
                            show_pos=True, item_show_func=lambda item: item or "") as bar:
         started = []
@@ -59,10 +58,34 @@ def _run_with_progress(scene, modes, tessellations, size, repeat):
             bar.update(1 if started else 0, label)
             started.append(label)
 
-        result = run_bench(scene, modes=modes, tessellations=tessellations, size=size, repeat=repeat,
-                           on_step=on_step)
+        result = work(on_step)
         bar.update(1, "done")
     return result
+
+
+def _run_with_progress(scene, modes, tessellations, size, stepping, repeat):
+    from scanshade.bench.run import bench_steps, run_bench
+
+    return _with_progress(bench_steps(modes, tessellations, repeat),
+                          lambda on_step: run_bench(scene, modes=modes, tessellations=tessellations, size=size,
+                                                    stepping=stepping, repeat=repeat, on_step=on_step))
+
+
+def _stepping_study(repeat, json_path, plot_path):
+    from scanshade.bench.run import to_json
+    from scanshade.bench.stepping import WIDTHS, plot_stepping, run_stepping, text_table
+
+    rounds = max(repeat, 5)
+    total = len(WIDTHS) * len(STEPPING_WAYS) + rounds
+    study = _with_progress(total, lambda on_step: run_stepping(repeat=rounds, on_step=on_step))
+    click.echo(text_table(study))
+    try:
+        if json_path is not None:
+            json_path.write_text(to_json(study), encoding="utf-8")
+        if plot_path is not None:
+            plot_stepping(study, plot_path)
+    except OSError as error:
+        fail(f"cannot write: {error.strerror or error}")
 
 
 @click.command()
@@ -73,13 +96,16 @@ def _run_with_progress(scene, modes, tessellations, size, repeat):
               help="Tessellations N: sphere slices N, stacks N/2; torus rings N, sides N/2; teapot grid N.")
 @click.option("--size", default="640x480", show_default=True, callback=parse_size, metavar="WxH",
               help="Image size.")
+@click.option("--stepping", type=click.Choice(STEPPING_WAYS + ("all",)),
+              help="The rasterizer's stepping for the modes measured (default: the scene's); 'all': instead, "
+                   "each way's time and error against exact interpolation as spans grow to 16384 px.")
 @click.option("--repeat", default=5, show_default=True, type=click.IntRange(min=1),
               help="Timed renders per mode and tessellation (after one warm-up).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write every measurement to this JSON file.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Draw time against error to this PNG (needs the 'plot' extra: matplotlib).")
-def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
+def bench(scene, modes, tessellations, size, stepping, repeat, json_path, plot_path):
     """Time flat, Gouraud and Phong shading and measure their error against an exact reference.
 
     SCENE's first object is measured and drawn alone (a sphere, torus,
@@ -92,6 +118,7 @@ def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
     Examples:
       scanshade bench --plot tradeoff.png
       scanshade bench benchmarks/bench_teapot.toml --tessellations 4,8,16,32 --json teapot.json
+      scanshade bench --stepping all --plot stepping.png
     """
     from scanshade.errors import ScanshadeError
 
@@ -105,6 +132,9 @@ def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
             require_matplotlib()
         except PlotUnavailable as error:
             fail(str(error))
+    if stepping == "all":
+        _stepping_study(repeat, json_path, plot_path)
+        return
     try:
         from scanshade.bench.reference import measured_kind
         from scanshade.bench.run import text_table
@@ -112,7 +142,7 @@ def bench(scene, modes, tessellations, size, repeat, json_path, plot_path):
 
         loaded = load_scene(scene if scene is not None else builtin_bench_scene())
         measured_kind(loaded)   # before any work: is the first object measurable?
-        result = _run_with_progress(loaded, modes, tessellations, size, repeat)
+        result = _run_with_progress(loaded, modes, tessellations, size, stepping, repeat)
     except ScanshadeError as error:
         fail(str(error))
     click.echo(text_table(result))

@@ -81,9 +81,10 @@ def tessellation_params(kind: str, n: int) -> dict[str, int]:
     }[kind]()
 
 
-def measured_scene(scene, size=None):
-    """The scene with its first object only, at the given (width, height)."""
+def measured_scene(scene, size=None, stepping=None):
+    """The scene with its first object only, at the given (width, height), in the given stepping way."""
     r = scene.render if size is None else dataclasses.replace(scene.render, width=size[0], height=size[1])
+    r = r if stepping is None else dataclasses.replace(r, stepping=stepping)
     return dataclasses.replace(scene, objects=scene.objects[:1], render=r)
 
 
@@ -151,15 +152,16 @@ def bench_steps(modes, tessellations, repeat: int) -> int:
     return 2 + len(variants(modes)) * len(tessellations) + repeat
 
 
-def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=None,
+def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=None, stepping=None,
               repeat: int = DEFAULT_REPEAT, on_step=None) -> dict:
     """Benchmark the scene's first object; returns a JSON-ready dict.
 
+    stepping: the rasterizer's way ([render] stepping), None the scene's.
     on_step(label) is called before each of bench_steps(...) steps, for a
     progress bar.
     """
     step = on_step or (lambda label: None)
-    scene = measured_scene(scene, size)
+    scene = measured_scene(scene, size, stepping)
     kind = measured_kind(scene)
     coarsest = min(tessellations)
     step("first calls")
@@ -183,6 +185,7 @@ def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=N
         "scene": Path(scene.source).name,
         "primitive": kind,
         "size": [scene.render.width, scene.render.height],
+        "stepping": scene.render.stepping,
         "repeat": repeat,
         "modes": list(modes),
         "tessellations": sorted(tessellations),
@@ -274,7 +277,7 @@ def _g(x: float) -> str:
 def _header(bench: dict) -> list[str]:
     ref = bench["reference"]
     lines = [f"{bench['scene']}: {bench['primitive']} at {bench['size'][0]}x{bench['size'][1]}, "
-             f"median of {bench['repeat']} renders (shuffled rounds) after a warm-up",
+             f"{bench['stepping']} stepping, median of {bench['repeat']} renders (shuffled rounds) after a warm-up",
              f"reference: {ref['covered_pixels']:,} pixels on the object "
              f"({ref['highlight_pixels']:,} in the highlight), {ref['seconds']:.2f} s",
              "first-call overhead (JIT compile or kernel cache load): "

@@ -28,7 +28,7 @@ from typing import Any, Callable
 
 from ..errors import SceneError
 from .materials import PRESETS
-from .model import Camera, Light, LightModel, Material, MeshSource, Object, Render, Scene
+from .model import STEPPING_WAYS, Camera, Light, LightModel, Material, MeshSource, Object, Render, Scene
 
 MAX_LIGHTS = 8  # GL_LIGHT0 .. GL_LIGHT7
 MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".off", ".glb")
@@ -271,6 +271,7 @@ _RENDER = {
     "cull": _choice("none", "back", "front"),
     "shadows": _boolean,
     "line_color": _COLOR,
+    "stepping": _choice(*STEPPING_WAYS),
 }
 
 _CAMERA = {

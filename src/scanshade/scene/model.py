@@ -13,6 +13,9 @@ from pathlib import Path
 
 Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
+# [render] stepping: how the rasterizer carries values down the edges and across the spans
+# (raster/scanline.py; docs/modes.md). The first is the default.
+STEPPING_WAYS = ("incremental", "anchored", "incremental-float32")
 
 
 @dataclass(frozen=True)
@@ -27,6 +30,7 @@ class Render:
     cull: str = "none"                # none | back | front
     shadows: bool = False
     line_color: Vec3 = (1.0, 1.0, 1.0)
+    stepping: str = STEPPING_WAYS[0]  # incremental | anchored | incremental-float32
 
 
 @dataclass(frozen=True)

@@ -239,11 +239,20 @@ def _object_effects(facts, obj) -> str:
     return "".join(f", {p}" for p in parts)
 
 
+_STEPPING = {
+    "incremental": "depth, 1/w and attributes stepped down the edges and across the spans in blocks of 8, "
+                   "in float64, anchored at a triangle's first row in each band",
+    "anchored": "every row's first value from the exact edge functions, the span in closed form",
+    "incremental-float32": "attributes stepped in float32 one pixel at a time, depth and 1/w in float64",
+}
+
+
 def explain(scene) -> str:
     """The plan as text: what is computed, per light and per object, and which variant runs."""
     plan = make_plan(scene)
     r = scene.render
     lines = [f"mode: {r.shading}" + (f" ({r.interpolation} interpolation)" if r.shading in ("gouraud", "phong") else "")]
+    lines.append(f"stepping: {r.stepping} ({_STEPPING[r.stepping]})")
     lit = r.shading in ("flat", "gouraud", "phong")
     if lit:
         per = {"flat": "once per face (" + r.flat_at.replace("_", " ") + ")", "gouraud": "per vertex",
