@@ -107,10 +107,10 @@ def test_in_the_bounds_checked_pass_the_rasterizers_own_kernel_checks():
     # tests/raster's probe shows that Numba honours the setting for a fresh function; this
     # one shows that the project's own cached kernel was compiled with it too (a cache
     # shared with an unchecked run would hand back unchecked code).
-    from scanshade.raster.scanline import _span
+    from scanshade.raster.spans import depth_span
 
     depth = np.ones((4, 4), np.float32)
     chan = np.zeros(2)
+    target = (False, depth, np.zeros((4, 4, 0), np.float32), np.full((4, 4), -1, np.int32))
     with pytest.raises(IndexError):
-        _span(7, 0, 0, 2, chan, chan, 0.0, False, False, np.zeros(2), np.ones(2), np.int32(0), depth,
-              np.zeros((4, 4, 0), np.float32), np.full((4, 4), -1, np.int32))
+        depth_span(7, 0, 0, 2, chan, chan, 0.0, np.zeros(2), np.ones(2), np.int32(0), False, target)

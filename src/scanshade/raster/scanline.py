@@ -67,10 +67,10 @@ from numba import njit, prange
 from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 from scanshade.raster.framebuffer import fill_values, pixel_block
+from scanshade.raster.spans import A, IW, Z, depth_span, list_span
 from scanshade.raster.tasks import lanes, take, task_counter
 
 BAND = 16
-_Z, _IW, _A = 0, 1, 2   # channel layout of the stepped quantities: depth, 1/w, attributes...
 _POLYGON_OFFSET_UNITS = 2.0 ** -24
 _BIN_CHUNK = 4096   # triangles binned per parallel task: a fixed size, so the lists never depend on threads
 
@@ -149,16 +149,16 @@ def _load_channels(zs, iws, attrs, verts, perspective, vals, lo, hi):
     k_attr = attrs.shape[1]
     for i in range(3):
         v = verts[i]
-        vals[i, _Z] = zs[v]
-        vals[i, _IW] = iws[v] if perspective else 1.0
+        vals[i, Z] = zs[v]
+        vals[i, IW] = iws[v] if perspective else 1.0
         for c in range(k_attr):
-            vals[i, _A + c] = attrs[v, c] * vals[i, _IW]
-    for c in range(_A):
+            vals[i, A + c] = attrs[v, c] * vals[i, IW]
+    for c in range(A):
         lo[c] = min(vals[0, c], vals[1, c], vals[2, c])
         hi[c] = max(vals[0, c], vals[1, c], vals[2, c])
     for c in range(k_attr):
-        lo[_A + c] = min(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
-        hi[_A + c] = max(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
+        lo[A + c] = min(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
+        hi[A + c] = max(attrs[verts[0], c], attrs[verts[1], c], attrs[verts[2], c])
 
 
 @njit(cache=True, inline="always")
@@ -181,116 +181,26 @@ def _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, row):
 
 
 @njit(cache=True, inline="always")
-def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo, hi, tri_id,
-          depth, attr_buf, id_buf):
-    """Pixels [x_begin, x_end) of buffer row y; `row` holds the channels at pixel x_first.
-
-    Every channel is clamped to its range over the vertices (lo, hi): a
-    center inside the triangle is a convex combination of them, so the
-    clamp only ever removes rounding, and 1/w stays positive. With
-    `planar` the attributes go to row planes, attr_buf[y, c, x]: a branch
-    whose outcome never changes within a frame, so it is always predicted;
-    taken as a compile-time constant instead, it would compile raster_bands
-    once more for each layout (12 s a signature). Phong's six channels in
-    planes take _span6 instead.
-    """
-    k_attr = attr_buf.shape[1] if planar else attr_buf.shape[2]
-    written = 0
-    # Unsigned indices: Numba wraps a negative signed index (Python's a[-1]) with a compare
-    # and a select on every access; x and y here are never negative.
-    row_y = np.uint64(y)
-    for x in range(x_begin, x_end):
-        k = x - x_first
-        at = np.uint64(x)
-        z = np.float32(min(max(row[_Z] + k * gx[_Z], lo[_Z]), hi[_Z]) + z_offset)
-        if z < depth[row_y, at]:
-            depth[row_y, at] = z
-            id_buf[row_y, at] = tri_id
-            scale = 1.0 / min(max(row[_IW] + k * gx[_IW], lo[_IW]), hi[_IW]) if perspective else 1.0
-            for c in range(k_attr):
-                value = (row[_A + c] + k * gx[_A + c]) * scale
-                value = min(max(value, lo[_A + c]), hi[_A + c])
-                if planar:
-                    attr_buf[row_y, np.uint64(c), at] = value
-                else:
-                    attr_buf[row_y, at, np.uint64(c)] = value
-            written += 1
-    return written
+def _setup(xs, ys, zs, iws, attrs, v0, v1, v2, offset_factor, perspective, vals, gx, gy, lo, hi):
+    """A triangle's channels, their ranges and gradients; returns its depth offset (glPolygonOffset)."""
+    _load_channels(zs, iws, attrs, (v0, v1, v2), perspective, vals, lo, hi)
+    _plane(xs, ys, v0, v1, v2, vals, gx, gy)
+    if offset_factor == 0.0:
+        return 0.0
+    return offset_factor * (max(abs(gx[Z]), abs(gy[Z])) + _POLYGON_OFFSET_UNITS)
 
 
 @njit(cache=True, inline="always")
-def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
-    """_span for three attributes in perspective (a Gouraud color), every constant held in a register."""
-    z0, dz, zlo, zhi = row[_Z], gx[_Z], lo[_Z], hi[_Z]
-    w0, dw, wlo, whi = row[_IW], gx[_IW], lo[_IW], hi[_IW]
-    a0, a1, a2 = row[_A], row[_A + 1], row[_A + 2]
-    d0, d1, d2 = gx[_A], gx[_A + 1], gx[_A + 2]
-    lo0, lo1, lo2 = lo[_A], lo[_A + 1], lo[_A + 2]
-    hi0, hi1, hi2 = hi[_A], hi[_A + 1], hi[_A + 2]
-    written = 0
-    row_y = np.uint64(y)    # unsigned indices, as in _span
-    for x in range(x_begin, x_end):
-        k = x - x_first
-        at = np.uint64(x)
-        z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
-        if z < depth[row_y, at]:
-            depth[row_y, at] = z
-            id_buf[row_y, at] = tri_id
-            scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
-            attr_buf[row_y, at, np.uint64(0)] = min(max((a0 + k * d0) * scale, lo0), hi0)
-            attr_buf[row_y, at, np.uint64(1)] = min(max((a1 + k * d1) * scale, lo1), hi1)
-            attr_buf[row_y, at, np.uint64(2)] = min(max((a2 + k * d2) * scale, lo2), hi2)
-            written += 1
-    return written
+def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height, width,
+          vals, gx, gy, row, lo, hi, span, target):
+    """Triangle t's rows in [band_y0, band_y1), each row's pixels on screen handed to `span`.
 
-
-@njit(cache=True, inline="always")
-def _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
-    """_span for Phong's six attributes (normal, eye position) in perspective and in row planes,
-    every constant held in a register.
-
-    _span reloads a channel's value, step and range from memory for every
-    fragment, since a store to attr_buf might change them as far as LLVM
-    knows. Held here in registers, the loop is vector code with the depth
-    test as a store mask: the teapot's Phong rasterizer at 1920x1080 took
-    9.3 against 11.3 ms on one thread (benchmarks/README.md). The same
-    operations in the same order as _span, so the values are bit-identical.
+    span is a writer of raster/spans.py, with its target. The walk decides
+    where values are anchored (every row, at the span's first pixel ql,
+    which may lie left of the screen) and hands the writer that row's
+    values. Window row y goes to buffer row y, or height - 1 - y with
+    `flip` (image order, row 0 at the top).
     """
-    z0, dz, zlo, zhi = row[_Z], gx[_Z], lo[_Z], hi[_Z]
-    w0, dw, wlo, whi = row[_IW], gx[_IW], lo[_IW], hi[_IW]
-    a0, a1, a2, a3, a4, a5 = row[_A], row[_A + 1], row[_A + 2], row[_A + 3], row[_A + 4], row[_A + 5]
-    d0, d1, d2, d3, d4, d5 = gx[_A], gx[_A + 1], gx[_A + 2], gx[_A + 3], gx[_A + 4], gx[_A + 5]
-    lo0, lo1, lo2, lo3, lo4, lo5 = lo[_A], lo[_A + 1], lo[_A + 2], lo[_A + 3], lo[_A + 4], lo[_A + 5]
-    hi0, hi1, hi2, hi3, hi4, hi5 = hi[_A], hi[_A + 1], hi[_A + 2], hi[_A + 3], hi[_A + 4], hi[_A + 5]
-    written = 0
-    row_y = np.uint64(y)    # unsigned indices, as in _span
-    for x in range(x_begin, x_end):
-        k = x - x_first
-        at = np.uint64(x)
-        z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
-        if z < depth[row_y, at]:
-            depth[row_y, at] = z
-            id_buf[row_y, at] = tri_id
-            scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
-            attr_buf[row_y, np.uint64(0), at] = min(max((a0 + k * d0) * scale, lo0), hi0)
-            attr_buf[row_y, np.uint64(1), at] = min(max((a1 + k * d1) * scale, lo1), hi1)
-            attr_buf[row_y, np.uint64(2), at] = min(max((a2 + k * d2) * scale, lo2), hi2)
-            attr_buf[row_y, np.uint64(3), at] = min(max((a3 + k * d3) * scale, lo3), hi3)
-            attr_buf[row_y, np.uint64(4), at] = min(max((a4 + k * d4) * scale, lo4), hi4)
-            attr_buf[row_y, np.uint64(5), at] = min(max((a5 + k * d5) * scale, lo5), hi5)
-            written += 1
-    return written
-
-
-@njit(cache=True, inline="always")
-def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar,
-              vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf):
-    """Rasterize the rows of triangle t that lie in [band_y0, band_y1).
-
-    Window row y goes to buffer row y, or height - 1 - y with `flip`
-    (image order, row 0 at the top).
-    """
-    height, width = depth.shape[0], depth.shape[1]
     v0, v1, v2 = sort_by_y(xs, ys, tris[t, 0], tris[t, 1], tris[t, 2])
     r_begin = max(first_row(ys[v0]), band_y0)
     r_end = min(first_row(ys[v2]), band_y1)
@@ -322,20 +232,12 @@ def _triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_fac
             x_begin, x_end = max(ql, 0), min(qr, width)
             if x_begin < x_end:
                 if not ready:
-                    _load_channels(zs, iws, attrs, (v0, v1, v2), perspective, vals, lo, hi)
-                    _plane(xs, ys, v0, v1, v2, vals, gx, gy)
-                    if offset_factor != 0.0:
-                        z_offset = offset_factor * (max(abs(gx[_Z]), abs(gy[_Z])) + _POLYGON_OFFSET_UNITS)
+                    z_offset = _setup(xs, ys, zs, iws, attrs, v0, v1, v2, offset_factor, perspective,
+                                      vals, gx, gy, lo, hi)
                     ready = True
                 _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
                 yb = height - 1 - y if flip else y
-                if attrs.shape[1] == 3 and perspective and not planar:
-                    written += _span3(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], depth, attr_buf, id_buf)
-                elif attrs.shape[1] == 6 and perspective and planar:
-                    written += _span6(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], depth, attr_buf, id_buf)
-                else:
-                    written += _span(yb, ql, x_begin, x_end, row, gx, z_offset, perspective, planar,
-                                     lo, hi, ids[t], depth, attr_buf, id_buf)
+                written += span(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], perspective, target)
             q_maj, e_maj = edge_step(q_maj, e_maj, maj[2], maj[3], maj[4])
             q_mnr, e_mnr = edge_step(q_mnr, e_mnr, mnr[2], mnr[3], mnr[4])
             y += 1
@@ -372,9 +274,9 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
     ids to -1, attributes to attr_clear (an empty attr_clear leaves them;
     it must be empty for `planar` row planes, which rasterize checks).
     """
-    height = depth.shape[0]
+    height, width = depth.shape[0], depth.shape[1]
     n_bands = band_start.shape[0] - 1
-    n_chan = attrs.shape[1] + _A
+    n_chan = attrs.shape[1] + A
     written = np.zeros(n_bands, np.int64)
     attr_block = pixel_block(attr_clear, attr_buf.dtype)
     attr_flat = attr_buf.reshape(attr_buf.size)
@@ -386,6 +288,7 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
         row = np.empty(n_chan)
         lo = np.empty(n_chan)
         hi = np.empty(n_chan)
+        target = (planar, depth, attr_buf, id_buf)
         b = take(bands)
         while b < n_bands:
             y0 = b * BAND
@@ -393,10 +296,53 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
             _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
             for j in range(band_start[b], band_start[b + 1]):
                 t = band_tris[j]
-                written[b] += _triangle(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
-                                        perspective, flip, planar, vals, gx, gy, row, lo, hi, depth, attr_buf, id_buf)
+                written[b] += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
+                                    height, width, vals, gx, gy, row, lo, hi, depth_span, target)
             b = take(bands)
     return written.sum()
+
+
+@njit(cache=True)
+def _list_triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, height, width,
+                   vals, gx, gy, row, lo, hi, target):
+    """The walk with the list writer, window rows, no offset: a function of its own, not inlined.
+
+    Inlined into list_bands' parallel loop it would take that kernel twice
+    as long to compile; lists are drawn only for transparent surfaces, so
+    a call per triangle costs little.
+    """
+    return _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
+                 vals, gx, gy, row, lo, hi, list_span, target)
+
+
+@njit(cache=True, parallel=True)
+def list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, band_start, band_tris, opaque_depth, write,
+               cursor, frag_depth, frag_face, frag_attr):
+    """The fragments in front of opaque_depth (window rows), listed per pixel by the same walk as
+    raster_bands (raster/spans.py: list_span): write False counts them into cursor, write True
+    records them at cursor, advancing it. Returns the number of fragments.
+
+    Every band in parallel, as bin_triangles binned them: a band's pixels
+    are written by one thread alone, in submission order.
+    """
+    height, width = opaque_depth.shape[0], opaque_depth.shape[1]
+    n_bands = band_start.shape[0] - 1
+    n_chan = attrs.shape[1] + A
+    found = np.zeros(n_bands, np.int64)
+    for b in prange(n_bands):
+        vals = np.empty((3, n_chan))
+        gx = np.empty(n_chan)
+        gy = np.empty(n_chan)
+        row = np.empty(n_chan)
+        lo = np.empty(n_chan)
+        hi = np.empty(n_chan)
+        target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr)
+        y0 = b * BAND
+        y1 = min(y0 + BAND, height)
+        for j in range(band_start[b], band_start[b + 1]):
+            found[b] += _list_triangle(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective,
+                                       height, width, vals, gx, gy, row, lo, hi, target)
+    return found.sum()
 
 
 def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=True,

@@ -1,0 +1,188 @@
+"""The span writers: what the scanline walk (raster/scanline.py) does with each row's pixels.
+
+The walk finds a triangle's rows and, on each, its pixels [x_begin, x_end)
+and the channels at the span's first pixel x_first; a span writer is the
+per-pixel loop over them. Every writer takes the same arguments,
+
+    span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target)
+
+with `row` the channels at pixel x_first of buffer row y, gx their step
+per pixel, lo and hi their ranges, and `target` a tuple of what this
+writer alone needs (its buffers and switches), and returns the number of
+fragments it wrote or found. The walk takes the writer as an argument
+that Numba compiles for the function it is, so there is one walk and each
+band kernel gets its own copy of it with its writer inlined (as Mesa's
+swrast makes its span functions from one template): a compile-time
+choice, not a branch, and unlike a closure or a factory it keeps the
+kernels in the disk cache.
+
+Writers:
+    depth_span  the depth test LESS, writing depth, id and attributes (rasterize)
+    list_span   the fragments in front of an opaque depth, counted or recorded
+                in per-pixel lists (transparency: effects/blend.py)
+
+Channel layout of `row`, `gx`, `lo` and `hi`: depth at Z, 1/w at IW, then
+the attributes from A on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+Z, IW, A = 0, 1, 2   # the channel layout: depth, 1/w, attributes...
+
+
+@njit(cache=True, inline="always")
+def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo, hi, tri_id,
+          depth, attr_buf, id_buf):
+    """Pixels [x_begin, x_end) of buffer row y; `row` holds the channels at pixel x_first.
+
+    Every channel is clamped to its range over the vertices (lo, hi): a
+    center inside the triangle is a convex combination of them, so the
+    clamp only ever removes rounding, and 1/w stays positive. With
+    `planar` the attributes go to row planes, attr_buf[y, c, x]: a branch
+    whose outcome never changes within a frame, so it is always predicted;
+    taken as a compile-time constant instead, it would compile raster_bands
+    once more for each layout (12 s a signature). Phong's six channels in
+    planes take _span6 instead.
+    """
+    k_attr = attr_buf.shape[1] if planar else attr_buf.shape[2]
+    written = 0
+    # Unsigned indices: Numba wraps a negative signed index (Python's a[-1]) with a compare
+    # and a select on every access; x and y here are never negative.
+    row_y = np.uint64(y)
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        at = np.uint64(x)
+        z = np.float32(min(max(row[Z] + k * gx[Z], lo[Z]), hi[Z]) + z_offset)
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
+            scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
+            for c in range(k_attr):
+                value = (row[A + c] + k * gx[A + c]) * scale
+                value = min(max(value, lo[A + c]), hi[A + c])
+                if planar:
+                    attr_buf[row_y, np.uint64(c), at] = value
+                else:
+                    attr_buf[row_y, at, np.uint64(c)] = value
+            written += 1
+    return written
+
+
+@njit(cache=True, inline="always")
+def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
+    """_span for three attributes in perspective (a Gouraud color), every constant held in a register."""
+    z0, dz, zlo, zhi = row[Z], gx[Z], lo[Z], hi[Z]
+    w0, dw, wlo, whi = row[IW], gx[IW], lo[IW], hi[IW]
+    a0, a1, a2 = row[A], row[A + 1], row[A + 2]
+    d0, d1, d2 = gx[A], gx[A + 1], gx[A + 2]
+    lo0, lo1, lo2 = lo[A], lo[A + 1], lo[A + 2]
+    hi0, hi1, hi2 = hi[A], hi[A + 1], hi[A + 2]
+    written = 0
+    row_y = np.uint64(y)    # unsigned indices, as in _span
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        at = np.uint64(x)
+        z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
+            scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
+            attr_buf[row_y, at, np.uint64(0)] = min(max((a0 + k * d0) * scale, lo0), hi0)
+            attr_buf[row_y, at, np.uint64(1)] = min(max((a1 + k * d1) * scale, lo1), hi1)
+            attr_buf[row_y, at, np.uint64(2)] = min(max((a2 + k * d2) * scale, lo2), hi2)
+            written += 1
+    return written
+
+
+@njit(cache=True, inline="always")
+def _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
+    """_span for Phong's six attributes (normal, eye position) in perspective and in row planes,
+    every constant held in a register.
+
+    _span reloads a channel's value, step and range from memory for every
+    fragment, since a store to attr_buf might change them as far as LLVM
+    knows. Held here in registers, the loop is vector code with the depth
+    test as a store mask: the teapot's Phong rasterizer at 1920x1080 took
+    9.3 against 11.3 ms on one thread (benchmarks/README.md). The same
+    operations in the same order as _span, so the values are bit-identical.
+    """
+    z0, dz, zlo, zhi = row[Z], gx[Z], lo[Z], hi[Z]
+    w0, dw, wlo, whi = row[IW], gx[IW], lo[IW], hi[IW]
+    a0, a1, a2, a3, a4, a5 = row[A], row[A + 1], row[A + 2], row[A + 3], row[A + 4], row[A + 5]
+    d0, d1, d2, d3, d4, d5 = gx[A], gx[A + 1], gx[A + 2], gx[A + 3], gx[A + 4], gx[A + 5]
+    lo0, lo1, lo2, lo3, lo4, lo5 = lo[A], lo[A + 1], lo[A + 2], lo[A + 3], lo[A + 4], lo[A + 5]
+    hi0, hi1, hi2, hi3, hi4, hi5 = hi[A], hi[A + 1], hi[A + 2], hi[A + 3], hi[A + 4], hi[A + 5]
+    written = 0
+    row_y = np.uint64(y)    # unsigned indices, as in _span
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        at = np.uint64(x)
+        z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
+            scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
+            attr_buf[row_y, np.uint64(0), at] = min(max((a0 + k * d0) * scale, lo0), hi0)
+            attr_buf[row_y, np.uint64(1), at] = min(max((a1 + k * d1) * scale, lo1), hi1)
+            attr_buf[row_y, np.uint64(2), at] = min(max((a2 + k * d2) * scale, lo2), hi2)
+            attr_buf[row_y, np.uint64(3), at] = min(max((a3 + k * d3) * scale, lo3), hi3)
+            attr_buf[row_y, np.uint64(4), at] = min(max((a4 + k * d4) * scale, lo4), hi4)
+            attr_buf[row_y, np.uint64(5), at] = min(max((a5 + k * d5) * scale, lo5), hi5)
+            written += 1
+    return written
+
+
+@njit(cache=True, inline="always")
+def depth_span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+    """The depth-tested span writer; target = (planar, depth, attr_buf, id_buf).
+
+    Gouraud's three channels and Phong's six in planes, the frames' common
+    cases, take loops of their own with every constant in a register.
+    """
+    planar, depth, attr_buf, id_buf = target
+    k_attr = attr_buf.shape[1] if planar else attr_buf.shape[2]
+    if k_attr == 3 and perspective and not planar:
+        return _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf)
+    if k_attr == 6 and perspective and planar:
+        return _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf)
+    return _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar,
+                 lo, hi, tri_id, depth, attr_buf, id_buf)
+
+
+@njit(cache=True, inline="always")
+def list_span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+    """The list writer; target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr).
+
+    Keeps the fragments in front of opaque_depth (window rows), without
+    depth writes and without polygon offset (z_offset is not used). With
+    write False it counts them, cursor[y * width + x] += 1; with write True
+    it records fragment i = cursor[pixel] (advancing it): depth, face
+    (tri_id) and attributes. Two passes with the same walk find the same
+    fragments, so the counts place the records exactly.
+    """
+    write, opaque_depth, cursor, frag_depth, frag_face, frag_attr = target
+    width = opaque_depth.shape[1]
+    k_attr = frag_attr.shape[1]
+    found = 0
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        z = np.float32(min(max(row[Z] + k * gx[Z], lo[Z]), hi[Z]))
+        if not z < opaque_depth[y, x]:
+            continue
+        found += 1
+        pixel = y * width + x
+        if not write:
+            cursor[pixel] += 1
+            continue
+        i = cursor[pixel]
+        cursor[pixel] = i + 1
+        frag_depth[i] = z
+        frag_face[i] = tri_id
+        scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
+        for c in range(k_attr):
+            value = (row[A + c] + k * gx[A + c]) * scale
+            frag_attr[i, c] = min(max(value, lo[A + c]), hi[A + c])
+    return found
