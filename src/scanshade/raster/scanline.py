@@ -44,6 +44,16 @@ affine in screen space either way; test LESS against a float32 buffer
 (the candidate rounded to float32 first, so a surface drawn twice never
 wins against itself).
 
+One walk: the rows, spans and anchors above are found by one walk
+(_walk) for every use of it, and what is done with a span's pixels is a
+span writer (raster/spans.py) that the walk takes as an argument, compiled
+into each band kernel: raster_bands draws with the depth-tested writer,
+list_bands lists transparent fragments with the list writer. The walk
+decides where the values are anchored and hands the writer the row's
+values at the span's first pixel, so a fragment of a list has the bits
+the depth-tested writer would draw, and how values are stepped is
+decided in one place for every writer.
+
 Parallelism: bands are disjoint sets of rows and a fixed size independent
 of the thread count; each band walks its own list of triangles in
 submission order, so no two threads write one pixel and the image is
@@ -51,9 +61,10 @@ bit-identical for any number of threads. Binning itself runs in chunks of
 a fixed number of triangles, each chunk's entries placed after those of
 every earlier chunk, so the lists do not depend on the threads either.
 
-Speed: every helper is inlined into the band loop. A call that passes an
-array counts references to it atomically, and with two threads drawing
-into one frame that count is contended for at every triangle and span.
+Speed: every helper and the span writer are inlined into raster_bands'
+band loop. A call that passes an array counts references to it
+atomically, and with two threads drawing into one frame that count is
+contended for at every triangle and span.
 A triangle's channels and gradients are set up at its first pixel, not
 when its rows are found: most triangles of a dense mesh cover no pixel
 center at all, and their walk is only the exact integer edge steps.
