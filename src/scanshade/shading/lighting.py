@@ -29,7 +29,7 @@ from numba import literally, njit, prange
 from scanshade.raster.tasks import blocks, lanes, take, task_counter
 from scanshade.shading.folding import PlanCompiler
 from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT_AMBIENT, LOCAL_LIGHTS,
-                                    LOCAL_VIEWER, SPECULAR, SPOT, kernel_bits)
+                                    LOCAL_VIEWER, SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, kernel_bits)
 from scanshade.shading.variants import call_variant
 
 # Packed light row
@@ -94,10 +94,16 @@ def pack_lights(lights, view: np.ndarray, *, specular: str) -> np.ndarray:
 
 # Tiny helpers are plain functions, compiled once, that LLVM inlines: Numba's own inlining runs
 # a pipeline and copies IR per call site, per variant (the effect kernels' two dozen call sites of
-# _clamp01, terms._scaled and terms._cap cost them a fifth of their compile time).
+# _clamp01, _scaled and terms._cap cost them a fifth of their compile time).
 @njit(cache=True, error_model="numpy")
 def _clamp01(x):
     return min(max(x, 0.0), 1.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _scaled(factor, t):
+    """factor * t, where a term of 0 stays 0 even under an infinite factor."""
+    return factor * t if t != 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -187,6 +193,98 @@ def pixel_normal(nx, ny, nz, f, face_normal, face_back):
     return nx, ny, nz
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _view_vector(px, py, pz, features):
+    if (features & LOCAL_VIEWER) != 0:
+        length = math.sqrt(px * px + py * py + pz * pz)
+        if length > 0.0:
+            return -px / length, -py / length, -pz / length
+    return 0.0, 0.0, 1.0
+
+
+# How sum_lights adds a light's terms: its `split`, a compile-time constant.
+WHOLE, PARTS, TERMS = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sum_lights(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
+               shadow_slot, shadow, row, features, split):
+    """(primary, secondary) at one point, unclamped: the loop over lights of every lit kernel but Phong's pixels.
+
+    n is the unit normal, p the eye-space position; amb_*, dif_* the
+    material's ambient and diffuse or the vertex color standing in for
+    them (GL_COLOR_MATERIAL). `features` (shading/plan.py) and `split` are
+    compile-time constants; shading/folding.py drops every other split's
+    code before typing. A light's terms are added
+    - WHOLE (light_point): summed, then times atten * spot; no secondary.
+    - PARTS (the effects' fragments): each times atten * spot; where the SHADOWS
+      bit is on and shadow_slot[i] >= 0, light i's diffuse and specular times
+      its visibility shadow[row, shadow_slot[i]]; the specular terms form the
+      secondary color with SEPARATE_SPECULAR, else they are in the primary.
+    - TERMS (the effects' vertices): as PARTS, but a shadow-casting light's
+      diffuse and specular are stored in shadow[row] at its slot of
+      terms.term_layout, unclamped, and only its ambient is added.
+    WHOLE rounds as the plain path always has, PARTS and TERMS as the effect
+    passes have; shadow_slot and shadow are not read by WHOLE (None will do).
+    """
+    r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
+    sr, sg, sb = 0.0, 0.0, 0.0
+    vx, vy, vz = _view_vector(px, py, pz, features)
+    separate = (features & SEPARATE_SPECULAR) != 0
+    for i in range(lights.shape[0]):
+        light = lights[i]
+        sx, sy, sz, atten, spot = _to_light(light, px, py, pz, features)
+        n_dot_s = nx * sx + ny * sy + nz * sz
+        lambert = max(n_dot_s, 0.0)
+        dr, dg, db = light[L_DIF] * dif_r * lambert, light[L_DIF + 1] * dif_g * lambert, light[L_DIF + 2] * dif_b * lambert
+        ar, ag, ab = 0.0, 0.0, 0.0
+        qr, qg, qb = 0.0, 0.0, 0.0
+        tr, tg, tb = dr, dg, db   # WHOLE's sum: a term is added only where its bit is on, never a 0
+        if (features & LIGHT_AMBIENT) != 0:
+            ar, ag, ab = light[L_AMB] * amb_r, light[L_AMB + 1] * amb_g, light[L_AMB + 2] * amb_b
+            tr, tg, tb = tr + ar, tg + ag, tb + ab
+        if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
+            spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE],
+                                    light[L_REFLECT] != 0.0)
+            qr, qg, qb = light[L_SPE] * mat[M_SPE] * spec, light[L_SPE + 1] * mat[M_SPE + 1] * spec, \
+                light[L_SPE + 2] * mat[M_SPE + 2] * spec
+            tr, tg, tb = tr + qr, tg + qg, tb + qb
+        if split == WHOLE:
+            if (features & (SPOT | ATTENUATION)) == 0:
+                r, g, b = r + tr, g + tg, b + tb
+            elif spot != 0.0:   # a product with 0 is 0, even when the attenuation is infinite
+                f = atten * spot
+                r, g, b = r + _scaled(f, tr), g + _scaled(f, tg), b + _scaled(f, tb)
+            continue
+        if (features & (SPOT | ATTENUATION)) != 0:
+            if spot == 0.0:
+                ar, ag, ab, dr, dg, db, qr, qg, qb = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            else:
+                f = atten * spot
+                ar, ag, ab = _scaled(f, ar), _scaled(f, ag), _scaled(f, ab)
+                dr, dg, db = _scaled(f, dr), _scaled(f, dg), _scaled(f, db)
+                qr, qg, qb = _scaled(f, qr), _scaled(f, qg), _scaled(f, qb)
+        if split == TERMS and (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
+            r, g, b = r + ar, g + ag, b + ab
+            o = (6 if separate else 3) * (shadow_slot[i] + 1)   # term_layout: base + slot * per_slot
+            if separate:
+                shadow[row, o], shadow[row, o + 1], shadow[row, o + 2] = dr, dg, db
+                shadow[row, o + 3], shadow[row, o + 4], shadow[row, o + 5] = qr, qg, qb
+            else:
+                shadow[row, o], shadow[row, o + 1], shadow[row, o + 2] = dr + qr, dg + qg, db + qb
+            continue
+        if split == PARTS and (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
+            vis = shadow[row, shadow_slot[i]]
+            dr, dg, db = _scaled(vis, dr), _scaled(vis, dg), _scaled(vis, db)
+            qr, qg, qb = _scaled(vis, qr), _scaled(vis, qg), _scaled(vis, qb)
+        if separate:
+            r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
+            sr, sg, sb = sr + qr, sg + qg, sb + qb
+        else:
+            r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
+    return r, g, b, sr, sg, sb
+
+
 # Not inline="always": Numba compiles it once per plan as a function of its own (the bits arrive as a
 # literal and fold away before typing, shading/folding.py) instead of copying its body into
 # light_vertices' parallel loop and analysing it there again, 1.3 s a variant instead of 3.1 s.
@@ -195,46 +293,9 @@ def pixel_normal(nx, ny, nz, f, face_normal, face_back):
 @njit(cache=True, error_model="numpy", pipeline_class=PlanCompiler)
 def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
                 lights, global_ambient, features):
-    """The clamped color at one point: unit normal n, eye-space position p.
-
-    The material's ambient and diffuse are passed apart (amb_*, dif_*) so
-    that vertex colors can stand in for them (GL_COLOR_MATERIAL).
-    `features` (shading/plan.py) is a compile-time constant: the terms
-    whose bits are clear are not in the compiled code.
-    """
-    r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
-    vx, vy, vz = 0.0, 0.0, 1.0
-    if (features & LOCAL_VIEWER) != 0:
-        length = math.sqrt(px * px + py * py + pz * pz)
-        if length > 0.0:
-            vx, vy, vz = -px / length, -py / length, -pz / length
-    for i in range(lights.shape[0]):
-        light = lights[i]
-        sx, sy, sz, atten, spot = _to_light(light, px, py, pz, features)
-        n_dot_s = nx * sx + ny * sy + nz * sz
-        lambert = max(n_dot_s, 0.0)
-        tr = light[L_DIF] * dif_r * lambert
-        tg = light[L_DIF + 1] * dif_g * lambert
-        tb = light[L_DIF + 2] * dif_b * lambert
-        if (features & LIGHT_AMBIENT) != 0:
-            tr += light[L_AMB] * amb_r
-            tg += light[L_AMB + 1] * amb_g
-            tb += light[L_AMB + 2] * amb_b
-        if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
-            spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE],
-                                    light[L_REFLECT] != 0.0)
-            tr += light[L_SPE] * mat[M_SPE] * spec
-            tg += light[L_SPE + 1] * mat[M_SPE + 1] * spec
-            tb += light[L_SPE + 2] * mat[M_SPE + 2] * spec
-        if (features & (SPOT | ATTENUATION)) == 0:
-            r += tr
-            g += tg
-            b += tb
-        elif spot != 0.0:   # a product with 0 is 0, even when the attenuation is infinite
-            factor = atten * spot
-            r += factor * tr if tr != 0.0 else 0.0
-            g += factor * tg if tg != 0.0 else 0.0
-            b += factor * tb if tb != 0.0 else 0.0
+    """The clamped color at one point: sum_lights' WHOLE primary (its arguments), clamped."""
+    r, g, b, _, _, _ = sum_lights(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
+                                  lights, global_ambient, None, None, 0, features, WHOLE)
     return _clamp01(r), _clamp01(g), _clamp01(b)
 
 

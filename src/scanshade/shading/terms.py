@@ -18,23 +18,22 @@ all a plain frame needs. The effects need more:
   pixel. Without a shadow-casting light the vertex colors are clamped at
   the vertices, as OpenGL's Gouraud does.
 
-The arithmetic per light is light_point's own (_to_light, _specular_factor
-and the same guards: a product with 0 stays 0 under infinite
-attenuation), specialized by the same compile-time feature bits.
+The loop over lights is light_point's own, lighting.sum_lights, with
+each term scaled by atten * spot apart (PARTS for the fragments, TERMS
+for the vertices' terms) where light_point scales their sum: the effect
+passes round as they always have, and a product with 0 stays 0 under
+infinite attenuation.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import literally, njit, prange
 
 from scanshade.shading.folding import PlanCompiler
-from scanshade.shading.lighting import (L_AMB, L_DIF, L_HAS_SPEC, L_REFLECT, L_SPE, M_SHINE, M_SPE, _clamp01,
-                                        _specular_factor, _to_light, material_colors, pixel_normal, unlit_part)
-from scanshade.shading.plan import (ATTENUATION, LIGHT_AMBIENT, LOCAL_VIEWER,
-                                    SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, TEXTURE)
+from scanshade.shading.lighting import (PARTS, TERMS, _clamp01, _scaled, material_colors, pixel_normal,
+                                        sum_lights)
+from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE
 
 # Unclamped per-vertex terms are capped here, so that an infinite attenuation (a
 # vertex at a light with k_c = 0) interpolates as a large number, never as inf - inf.
@@ -44,79 +43,6 @@ TERM_CAP = 1e30
 # two to three times as long to compile. The plain path keeps parallel=True: its launch is faster.
 VERTEX_BLOCK = 2048     # vertices per block of a lane
 FRAGMENT_BLOCK = 4096   # fragments per block of a lane
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _view_vector(px, py, pz, features):
-    if (features & LOCAL_VIEWER) != 0:
-        length = math.sqrt(px * px + py * py + pz * pz)
-        if length > 0.0:
-            return -px / length, -py / length, -pz / length
-    return 0.0, 0.0, 1.0
-
-
-@njit(cache=True, error_model="numpy")
-def _scaled(factor, t):
-    """factor * t, where a term of 0 stays 0 even under an infinite factor."""
-    return factor * t if t != 0.0 else 0.0
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _light_parts(light, nx, ny, nz, px, py, pz, vx, vy, vz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
-                 features):
-    """Light i at a point: its ambient, diffuse and specular terms, times atten_i * spot_i.
-
-    Nine values, (a, d, s) per channel; all 0 outside a spot's cone.
-    """
-    sx, sy, sz, atten, spot = _to_light(light, px, py, pz, features)
-    n_dot_s = nx * sx + ny * sy + nz * sz
-    lambert = max(n_dot_s, 0.0)
-    dr, dg, db = light[L_DIF] * dif_r * lambert, light[L_DIF + 1] * dif_g * lambert, light[L_DIF + 2] * dif_b * lambert
-    ar, ag, ab = 0.0, 0.0, 0.0
-    if (features & LIGHT_AMBIENT) != 0:
-        ar, ag, ab = light[L_AMB] * amb_r, light[L_AMB + 1] * amb_g, light[L_AMB + 2] * amb_b
-    sr, sg, sb = 0.0, 0.0, 0.0
-    if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
-        spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE],
-                                light[L_REFLECT] != 0.0)
-        sr, sg, sb = light[L_SPE] * mat[M_SPE] * spec, light[L_SPE + 1] * mat[M_SPE + 1] * spec, \
-            light[L_SPE + 2] * mat[M_SPE + 2] * spec
-    if (features & (SPOT | ATTENUATION)) != 0:
-        if spot == 0.0:
-            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-        f = atten * spot
-        ar, ag, ab = _scaled(f, ar), _scaled(f, ag), _scaled(f, ab)
-        dr, dg, db = _scaled(f, dr), _scaled(f, dg), _scaled(f, db)
-        sr, sg, sb = _scaled(f, sr), _scaled(f, sg), _scaled(f, sb)
-    return ar, ag, ab, dr, dg, db, sr, sg, sb
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def light_point_split(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
-                      lights, global_ambient, shadow_slot, visibility, features):
-    """(primary, secondary) at one point, each clamped: six values.
-
-    visibility[shadow_slot[i]] scales light i's diffuse and specular when
-    the SHADOWS bit is on (a slot of -1: the light casts none). The
-    secondary color holds the specular terms with SEPARATE_SPECULAR, else
-    it is 0 and they are in the primary color.
-    """
-    r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
-    sr, sg, sb = 0.0, 0.0, 0.0
-    vx, vy, vz = _view_vector(px, py, pz, features)
-    for i in range(lights.shape[0]):
-        ar, ag, ab, dr, dg, db, qr, qg, qb = _light_parts(lights[i], nx, ny, nz, px, py, pz, vx, vy, vz, mat,
-                                                          amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, features)
-        if (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
-            vis = visibility[shadow_slot[i]]
-            dr, dg, db = _scaled(vis, dr), _scaled(vis, dg), _scaled(vis, db)
-            qr, qg, qb = _scaled(vis, qr), _scaled(vis, qg), _scaled(vis, qb)
-        if (features & SEPARATE_SPECULAR) != 0:
-            r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
-            sr, sg, sb = sr + qr, sg + qg, sb + qb
-        else:
-            r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
-    return _clamp01(r), _clamp01(g), _clamp01(b), _clamp01(sr), _clamp01(sg), _clamp01(sb)
 
 
 # --- Gouraud and flat: terms at the vertices, summed per pixel --------------------------
@@ -154,34 +80,17 @@ def light_vertex_terms(lane, lanes, normals, positions, mat, vertex_colors, ligh
     use_colors = vertex_colors.shape[0] > 0
     separate = (features & SEPARATE_SPECULAR) != 0
     base = 6 if separate else 3
-    per_slot = 6 if separate else 3
     for start in range(lane * VERTEX_BLOCK, normals.shape[0], lanes * VERTEX_BLOCK):
         for v in range(start, min(start + VERTEX_BLOCK, normals.shape[0])):
             amb_r, amb_g, amb_b, dif_r, dif_g, dif_b = material_colors(vertex_colors, v, 0, use_colors, mat)
-            nx, ny, nz = normals[v, 0], normals[v, 1], normals[v, 2]
-            px, py, pz = positions[v, 0], positions[v, 1], positions[v, 2]
-            r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
-            sr, sg, sb = 0.0, 0.0, 0.0
             for c in range(base, out.shape[1]):
                 out[v, c] = 0.0
-            vx, vy, vz = _view_vector(px, py, pz, features)
-            for i in range(lights.shape[0]):
-                ar, ag, ab, dr, dg, db, qr, qg, qb = _light_parts(lights[i], nx, ny, nz, px, py, pz, vx, vy, vz, mat,
-                                                                  amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, features)
-                slot = shadow_slot[i] if (features & SHADOWS) != 0 else -1
-                if slot >= 0:
-                    r, g, b = r + ar, g + ag, b + ab
-                    o = base + slot * per_slot
-                    if separate:
-                        out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr), _cap(dg), _cap(db)
-                        out[v, o + 3], out[v, o + 4], out[v, o + 5] = _cap(qr), _cap(qg), _cap(qb)
-                    else:
-                        out[v, o], out[v, o + 1], out[v, o + 2] = _cap(dr + qr), _cap(dg + qg), _cap(db + qb)
-                elif separate:
-                    r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
-                    sr, sg, sb = sr + qr, sg + qg, sb + qb
-                else:
-                    r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
+            r, g, b, sr, sg, sb = sum_lights(normals[v, 0], normals[v, 1], normals[v, 2],
+                                             positions[v, 0], positions[v, 1], positions[v, 2], mat,
+                                             amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
+                                             shadow_slot, out, v, features, TERMS)
+            for c in range(base, out.shape[1]):     # the shadow-casting lights' terms, as sum_lights stored them
+                out[v, c] = _cap(out[v, c])
             if n_slots == 0:
                 out[v, 0], out[v, 1], out[v, 2] = _clamp01(r), _clamp01(g), _clamp01(b)
                 if separate:
@@ -245,9 +154,10 @@ def shade_fragments(lane, lanes, attrs, faces, face_material, face_back, face_no
                                       f, face_normal, face_back)
             mat = materials[face_material[f]]
             amb_r, amb_g, amb_b, dif_r, dif_g, dif_b = material_colors(attrs, k, color_col, face_colored[f], mat)
-            r, g, b, sr, sg, sb = light_point_split(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]),
-                                                    float(attrs[k, 5]), mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
-                                                    lights, global_ambient, shadow_slot, visibility[k], features)
+            r, g, b, sr, sg, sb = sum_lights(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]), float(attrs[k, 5]),
+                                             mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
+                                             shadow_slot, visibility, k, features, PARTS)
+            r, g, b, sr, sg, sb = _clamp01(r), _clamp01(g), _clamp01(b), _clamp01(sr), _clamp01(sg), _clamp01(sb)
             if (features & TEXTURE) != 0:
                 r, g, b = r * texel[k, 0], g * texel[k, 1], b * texel[k, 2]
             out[k, 0], out[k, 1], out[k, 2] = _clamp01(r + sr), _clamp01(g + sg), _clamp01(b + sb)
