@@ -7,6 +7,15 @@
 Lights and materials arrive packed in float64 rows (see pack_lights and
 pack_material) so that kernels see only arrays and numbers.
 
+One loop over lights (_loop_over_lights) serves light_point (Gouraud and flat
+on the plain path) and the effect kernels of shading/terms.py; how it
+adds a light is a compile-time choice. light_point scales light i's sum
+by atten_i spot_i; the effects need the terms apart (shadows scale the
+diffuse and specular only) and scale each: the two differ in the last
+bit where attenuation or a spot is on, and each keeps the rounding it
+has always had. Phong's pixels (shading/pixels.py) have a loop of their
+own, written to vectorize.
+
 Guards, each decided without fastmath so NaN and inf keep their meaning:
 - D = 0 (the point at a local light): s is taken as 0, so n.s = 0 and only
   the ambient part remains; with k_c = 0 the attenuation is +inf, a product
@@ -202,87 +211,103 @@ def _view_vector(px, py, pz, features):
     return 0.0, 0.0, 1.0
 
 
-# How sum_lights adds a light's terms: its `split`, a compile-time constant.
+# How a loop over lights adds a light's terms; a constant of the loop made for it (_loop_over_lights).
 WHOLE, PARTS, TERMS = 0, 1, 2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def sum_lights(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
-               shadow_slot, shadow, row, features, split):
-    """(primary, secondary) at one point, unclamped: the loop over lights of every lit kernel but Phong's pixels.
+def _loop_over_lights(split, name, **jit_options):
+    """The loop over lights, compiled for one `split` (WHOLE, PARTS or TERMS) as `name`.
 
-    n is the unit normal, p the eye-space position; amb_*, dif_* the
-    material's ambient and diffuse or the vertex color standing in for
-    them (GL_COLOR_MATERIAL). `features` (shading/plan.py) and `split` are
-    compile-time constants; shading/folding.py drops every other split's
-    code before typing. A light's terms are added
-    - WHOLE (light_point): summed, then times atten * spot; no secondary.
-    - PARTS (the effects' fragments): each times atten * spot; where the SHADOWS
-      bit is on and shadow_slot[i] >= 0, light i's diffuse and specular times
-      its visibility shadow[row, shadow_slot[i]]; the specular terms form the
-      secondary color with SEPARATE_SPECULAR, else they are in the primary.
-    - TERMS (the effects' vertices): as PARTS, but a shadow-casting light's
-      diffuse and specular are stored in shadow[row] at its slot of
-      terms.term_layout, unclamped, and only its ambient is added.
-    WHOLE rounds as the plain path always has, PARTS and TERMS as the effect
-    passes have; shadow_slot and shadow are not read by WHOLE (None will do).
+    A constant of the closure, not an argument, so that Numba's own dead-branch
+    pruning drops the other splits' code before the loop is typed, or copied
+    into a caller by inline="always" (a copy whose cost grows faster than the
+    loop's size).
     """
-    r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
-    sr, sg, sb = 0.0, 0.0, 0.0
-    vx, vy, vz = _view_vector(px, py, pz, features)
-    separate = (features & SEPARATE_SPECULAR) != 0
-    for i in range(lights.shape[0]):
-        light = lights[i]
-        sx, sy, sz, atten, spot = _to_light(light, px, py, pz, features)
-        n_dot_s = nx * sx + ny * sy + nz * sz
-        lambert = max(n_dot_s, 0.0)
-        dr, dg, db = light[L_DIF] * dif_r * lambert, light[L_DIF + 1] * dif_g * lambert, light[L_DIF + 2] * dif_b * lambert
-        ar, ag, ab = 0.0, 0.0, 0.0
-        qr, qg, qb = 0.0, 0.0, 0.0
-        tr, tg, tb = dr, dg, db   # WHOLE's sum: a term is added only where its bit is on, never a 0
-        if (features & LIGHT_AMBIENT) != 0:
-            ar, ag, ab = light[L_AMB] * amb_r, light[L_AMB + 1] * amb_g, light[L_AMB + 2] * amb_b
-            tr, tg, tb = tr + ar, tg + ag, tb + ab
-        if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
-            spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE],
-                                    light[L_REFLECT] != 0.0)
-            qr, qg, qb = light[L_SPE] * mat[M_SPE] * spec, light[L_SPE + 1] * mat[M_SPE + 1] * spec, \
-                light[L_SPE + 2] * mat[M_SPE + 2] * spec
-            tr, tg, tb = tr + qr, tg + qg, tb + qb
-        if split == WHOLE:
-            if (features & (SPOT | ATTENUATION)) == 0:
-                r, g, b = r + tr, g + tg, b + tb
-            elif spot != 0.0:   # a product with 0 is 0, even when the attenuation is infinite
-                f = atten * spot
-                r, g, b = r + _scaled(f, tr), g + _scaled(f, tg), b + _scaled(f, tb)
-            continue
-        if (features & (SPOT | ATTENUATION)) != 0:
-            if spot == 0.0:
-                ar, ag, ab, dr, dg, db, qr, qg, qb = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-            else:
-                f = atten * spot
-                ar, ag, ab = _scaled(f, ar), _scaled(f, ag), _scaled(f, ab)
-                dr, dg, db = _scaled(f, dr), _scaled(f, dg), _scaled(f, db)
-                qr, qg, qb = _scaled(f, qr), _scaled(f, qg), _scaled(f, qb)
-        if split == TERMS and (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
-            r, g, b = r + ar, g + ag, b + ab
-            o = (6 if separate else 3) * (shadow_slot[i] + 1)   # term_layout: base + slot * per_slot
+    def sum_lights(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
+                   shadow_slot, shadow, row, features):
+        """(primary, secondary) at one point, unclamped (WHOLE: the primary, clamped): the loop over
+        lights of the lit kernels but Phong's pixels'.
+
+        n is the unit normal, p the eye-space position; amb_*, dif_* the
+        material's ambient and diffuse or the vertex color standing in for
+        them (GL_COLOR_MATERIAL). `features` (shading/plan.py) is a
+        compile-time constant. A light's terms are added
+        - WHOLE (light_point): summed, then times atten * spot; no secondary.
+        - PARTS (the effects' fragments): each times atten * spot; where the
+          SHADOWS bit is on and shadow_slot[i] >= 0, light i's diffuse and
+          specular times its visibility shadow[row, shadow_slot[i]]; the
+          specular terms form the secondary color with SEPARATE_SPECULAR,
+          else they are in the primary.
+        - TERMS (the effects' vertices): as PARTS, but a shadow-casting light's
+          diffuse and specular are stored in shadow[row] at its slot of
+          terms.term_layout, unclamped, and only its ambient is added.
+        WHOLE rounds as the plain path always has, PARTS and TERMS as the
+        effect passes have; WHOLE reads neither shadow_slot nor shadow.
+        """
+        r, g, b = unlit_part(mat, amb_r, amb_g, amb_b, global_ambient, features)
+        sr, sg, sb = 0.0, 0.0, 0.0
+        vx, vy, vz = _view_vector(px, py, pz, features)
+        separate = (features & SEPARATE_SPECULAR) != 0
+        for i in range(lights.shape[0]):
+            light = lights[i]
+            sx, sy, sz, atten, spot = _to_light(light, px, py, pz, features)
+            n_dot_s = nx * sx + ny * sy + nz * sz
+            lambert = max(n_dot_s, 0.0)
+            dr, dg, db = (light[L_DIF] * dif_r * lambert, light[L_DIF + 1] * dif_g * lambert,
+                          light[L_DIF + 2] * dif_b * lambert)
+            ar, ag, ab = 0.0, 0.0, 0.0
+            qr, qg, qb = 0.0, 0.0, 0.0
+            tr, tg, tb = dr, dg, db   # WHOLE's sum: a term is added only where its bit is on, never a 0
+            if (features & LIGHT_AMBIENT) != 0:
+                ar, ag, ab = light[L_AMB] * amb_r, light[L_AMB + 1] * amb_g, light[L_AMB + 2] * amb_b
+                if split == WHOLE:
+                    tr, tg, tb = tr + ar, tg + ag, tb + ab
+            if (features & SPECULAR) != 0 and light[L_HAS_SPEC] != 0.0:
+                spec = _specular_factor(nx, ny, nz, sx, sy, sz, n_dot_s, vx, vy, vz, mat[M_SHINE],
+                                        light[L_REFLECT] != 0.0)
+                qr, qg, qb = light[L_SPE] * mat[M_SPE] * spec, light[L_SPE + 1] * mat[M_SPE + 1] * spec, \
+                    light[L_SPE + 2] * mat[M_SPE + 2] * spec
+                if split == WHOLE:
+                    tr, tg, tb = tr + qr, tg + qg, tb + qb
+            if split == WHOLE:
+                if (features & (SPOT | ATTENUATION)) == 0:
+                    r, g, b = r + tr, g + tg, b + tb
+                elif spot != 0.0:   # a product with 0 is 0, even when the attenuation is infinite
+                    f = atten * spot
+                    r, g, b = r + _scaled(f, tr), g + _scaled(f, tg), b + _scaled(f, tb)
+                continue
+            if (features & (SPOT | ATTENUATION)) != 0:
+                if spot == 0.0:
+                    ar, ag, ab, dr, dg, db, qr, qg, qb = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+                else:
+                    f = atten * spot
+                    ar, ag, ab = _scaled(f, ar), _scaled(f, ag), _scaled(f, ab)
+                    dr, dg, db = _scaled(f, dr), _scaled(f, dg), _scaled(f, db)
+                    qr, qg, qb = _scaled(f, qr), _scaled(f, qg), _scaled(f, qb)
+            if split == TERMS and (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
+                r, g, b = r + ar, g + ag, b + ab
+                o = (6 if separate else 3) * (shadow_slot[i] + 1)   # term_layout: base + slot * per_slot
+                if separate:
+                    shadow[row, o], shadow[row, o + 1], shadow[row, o + 2] = dr, dg, db
+                    shadow[row, o + 3], shadow[row, o + 4], shadow[row, o + 5] = qr, qg, qb
+                else:
+                    shadow[row, o], shadow[row, o + 1], shadow[row, o + 2] = dr + qr, dg + qg, db + qb
+                continue
+            if split == PARTS and (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
+                vis = shadow[row, shadow_slot[i]]
+                dr, dg, db = _scaled(vis, dr), _scaled(vis, dg), _scaled(vis, db)
+                qr, qg, qb = _scaled(vis, qr), _scaled(vis, qg), _scaled(vis, qb)
             if separate:
-                shadow[row, o], shadow[row, o + 1], shadow[row, o + 2] = dr, dg, db
-                shadow[row, o + 3], shadow[row, o + 4], shadow[row, o + 5] = qr, qg, qb
+                r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
+                sr, sg, sb = sr + qr, sg + qg, sb + qb
             else:
-                shadow[row, o], shadow[row, o + 1], shadow[row, o + 2] = dr + qr, dg + qg, db + qb
-            continue
-        if split == PARTS and (features & SHADOWS) != 0 and shadow_slot[i] >= 0:
-            vis = shadow[row, shadow_slot[i]]
-            dr, dg, db = _scaled(vis, dr), _scaled(vis, dg), _scaled(vis, db)
-            qr, qg, qb = _scaled(vis, qr), _scaled(vis, qg), _scaled(vis, qb)
-        if separate:
-            r, g, b = r + (dr + ar), g + (dg + ag), b + (db + ab)
-            sr, sg, sb = sr + qr, sg + qg, sb + qb
-        else:
-            r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
-    return r, g, b, sr, sg, sb
+                r, g, b = r + (dr + ar + qr), g + (dg + ag + qg), b + (db + ab + qb)
+        if split == WHOLE:
+            return _clamp01(r), _clamp01(g), _clamp01(b)
+        return r, g, b, sr, sg, sb
+
+    sum_lights.__name__ = sum_lights.__qualname__ = name
+    return njit(cache=True, error_model="numpy", **jit_options)(sum_lights)
 
 
 # Not inline="always": Numba compiles it once per plan as a function of its own (the bits arrive as a
@@ -290,13 +315,12 @@ def sum_lights(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, d
 # light_vertices' parallel loop and analysing it there again, 1.3 s a variant instead of 3.1 s.
 # LLVM inlines it where it is small (the diffuse-only plan: tests/shading/test_plan.py); elsewhere
 # a call per vertex measured no slower.
-@njit(cache=True, error_model="numpy", pipeline_class=PlanCompiler)
-def light_point(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
-                lights, global_ambient, features):
-    """The clamped color at one point: sum_lights' WHOLE primary (its arguments), clamped."""
-    r, g, b, _, _, _ = sum_lights(nx, ny, nz, px, py, pz, mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b,
-                                  lights, global_ambient, None, None, 0, features, WHOLE)
-    return _clamp01(r), _clamp01(g), _clamp01(b)
+# light_point(n, p, mat, amb, dif, lights, global_ambient, None, None, 0, features): the clamped
+# (r, g, b) at one point, each vector passed as its three numbers.
+light_point = _loop_over_lights(WHOLE, "light_point", pipeline_class=PlanCompiler)
+# The effect passes' splits (shading/terms.py).
+sum_parts = _loop_over_lights(PARTS, "sum_parts", inline="always")
+sum_terms = _loop_over_lights(TERMS, "sum_terms", inline="always")
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -321,7 +345,7 @@ def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambien
                 out[v, 0], out[v, 1], out[v, 2] = light_point(
                     normals[v, 0], normals[v, 1], normals[v, 2],
                     positions[v, 0], positions[v, 1], positions[v, 2],
-                    mat, ar, ag, ab, dr, dg, db, lights, global_ambient, features)
+                    mat, ar, ag, ab, dr, dg, db, lights, global_ambient, None, None, 0, features)
             start = take(tasks) * VERTICES_PER_TASK
 
 

@@ -18,9 +18,9 @@ all a plain frame needs. The effects need more:
   pixel. Without a shadow-casting light the vertex colors are clamped at
   the vertices, as OpenGL's Gouraud does.
 
-The loop over lights is light_point's own, lighting.sum_lights, with
-each term scaled by atten * spot apart (PARTS for the fragments, TERMS
-for the vertices' terms) where light_point scales their sum: the effect
+The loop over lights is light_point's own (lighting._loop_over_lights),
+with each term scaled by atten * spot apart (sum_parts for the fragments,
+sum_terms for the vertices' terms) where light_point scales their sum: the effect
 passes round as they always have, and a product with 0 stays 0 under
 infinite attenuation.
 """
@@ -31,8 +31,7 @@ import numpy as np
 from numba import literally, njit, prange
 
 from scanshade.shading.folding import PlanCompiler
-from scanshade.shading.lighting import (PARTS, TERMS, _clamp01, _scaled, material_colors, pixel_normal,
-                                        sum_lights)
+from scanshade.shading.lighting import _clamp01, _scaled, material_colors, pixel_normal, sum_parts, sum_terms
 from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE
 
 # Unclamped per-vertex terms are capped here, so that an infinite attenuation (a
@@ -85,11 +84,11 @@ def light_vertex_terms(lane, lanes, normals, positions, mat, vertex_colors, ligh
             amb_r, amb_g, amb_b, dif_r, dif_g, dif_b = material_colors(vertex_colors, v, 0, use_colors, mat)
             for c in range(base, out.shape[1]):
                 out[v, c] = 0.0
-            r, g, b, sr, sg, sb = sum_lights(normals[v, 0], normals[v, 1], normals[v, 2],
-                                             positions[v, 0], positions[v, 1], positions[v, 2], mat,
-                                             amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
-                                             shadow_slot, out, v, features, TERMS)
-            for c in range(base, out.shape[1]):     # the shadow-casting lights' terms, as sum_lights stored them
+            r, g, b, sr, sg, sb = sum_terms(normals[v, 0], normals[v, 1], normals[v, 2],
+                                            positions[v, 0], positions[v, 1], positions[v, 2], mat,
+                                            amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
+                                            shadow_slot, out, v, features)
+            for c in range(base, out.shape[1]):     # the shadow-casting lights' terms, as sum_terms stored them
                 out[v, c] = _cap(out[v, c])
             if n_slots == 0:
                 out[v, 0], out[v, 1], out[v, 2] = _clamp01(r), _clamp01(g), _clamp01(b)
@@ -154,9 +153,9 @@ def shade_fragments(lane, lanes, attrs, faces, face_material, face_back, face_no
                                       f, face_normal, face_back)
             mat = materials[face_material[f]]
             amb_r, amb_g, amb_b, dif_r, dif_g, dif_b = material_colors(attrs, k, color_col, face_colored[f], mat)
-            r, g, b, sr, sg, sb = sum_lights(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]), float(attrs[k, 5]),
-                                             mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
-                                             shadow_slot, visibility, k, features, PARTS)
+            r, g, b, sr, sg, sb = sum_parts(nx, ny, nz, float(attrs[k, 3]), float(attrs[k, 4]), float(attrs[k, 5]),
+                                            mat, amb_r, amb_g, amb_b, dif_r, dif_g, dif_b, lights, global_ambient,
+                                            shadow_slot, visibility, k, features)
             r, g, b, sr, sg, sb = _clamp01(r), _clamp01(g), _clamp01(b), _clamp01(sr), _clamp01(sg), _clamp01(sb)
             if (features & TEXTURE) != 0:
                 r, g, b = r * texel[k, 0], g * texel[k, 1], b * texel[k, 2]
