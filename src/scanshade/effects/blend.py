@@ -15,10 +15,11 @@ attributes the opaque pass would give it: a first pass counts each
 pixel's fragments, a prefix sum places the lists, and a second pass
 writes depth, face and attributes. Both run in parallel over the same
 bands of rows as the rasterizer, so no two threads write one pixel's
-count or list, and each list is in submission order. The fragments are shaded like opaque pixels
-(effects/passes.py); then each pixel's list is sorted by depth, ties by
-the shaded color and alpha, so that even two fragments at the very same
-depth come out the same whichever was listed first.
+count or list, and each list is in submission order. The fragments are
+shaded like opaque pixels (effects/passes.py); then each pixel's list is
+sorted by depth, ties by the shaded color and alpha, so that even two
+fragments at the very same depth come out the same whichever was listed
+first.
 
 Cost: memory for every transparent fragment in front of the opaque depth
 (depth, face, attributes), and a sort per pixel: insertion sort, fast for

@@ -192,16 +192,6 @@ def _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, row):
 
 
 @njit(cache=True, inline="always")
-def _setup(xs, ys, zs, iws, attrs, v0, v1, v2, offset_factor, perspective, vals, gx, gy, lo, hi):
-    """A triangle's channels, their ranges and gradients; returns its depth offset (glPolygonOffset)."""
-    _load_channels(zs, iws, attrs, (v0, v1, v2), perspective, vals, lo, hi)
-    _plane(xs, ys, v0, v1, v2, vals, gx, gy)
-    if offset_factor == 0.0:
-        return 0.0
-    return offset_factor * (max(abs(gx[Z]), abs(gy[Z])) + _POLYGON_OFFSET_UNITS)
-
-
-@njit(cache=True, inline="always")
 def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height, width,
           vals, gx, gy, row, lo, hi, span, target):
     """Triangle t's rows in [band_y0, band_y1), each row's pixels on screen handed to `span`.
@@ -243,8 +233,10 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
             x_begin, x_end = max(ql, 0), min(qr, width)
             if x_begin < x_end:
                 if not ready:
-                    z_offset = _setup(xs, ys, zs, iws, attrs, v0, v1, v2, offset_factor, perspective,
-                                      vals, gx, gy, lo, hi)
+                    _load_channels(zs, iws, attrs, (v0, v1, v2), perspective, vals, lo, hi)
+                    _plane(xs, ys, v0, v1, v2, vals, gx, gy)
+                    if offset_factor != 0.0:
+                        z_offset = offset_factor * (max(abs(gx[Z]), abs(gy[Z])) + _POLYGON_OFFSET_UNITS)
                     ready = True
                 _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
                 yb = height - 1 - y if flip else y

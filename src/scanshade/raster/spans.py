@@ -9,12 +9,13 @@ per-pixel loop over them. Every writer takes the same arguments,
 with `row` the channels at pixel x_first of buffer row y, gx their step
 per pixel, lo and hi their ranges, and `target` a tuple of what this
 writer alone needs (its buffers and switches), and returns the number of
-fragments it wrote or found. The walk takes the writer as an argument
-that Numba compiles for the function it is, so there is one walk and each
-band kernel gets its own copy of it with its writer inlined (as Mesa's
-swrast makes its span functions from one template): a compile-time
-choice, not a branch, and unlike a closure or a factory it keeps the
-kernels in the disk cache.
+fragments it wrote or found. The walk takes the writer as an argument,
+which Numba compiles for the very function passed: one walk, compiled
+once for each writer with the writer inlined into it (as Mesa's swrast
+makes its span functions from one template). A compile-time choice, not
+a branch in the span loop, and unlike a closure or a factory it keeps
+the kernels in the disk cache. Where values are anchored is the walk's
+decision; a writer only steps from the values it is handed.
 
 Writers:
     depth_span  the depth test LESS, writing depth, id and attributes (rasterize)
