@@ -1,7 +1,7 @@
 """Bit for bit: the frames of one commit against another's, for a refactor that must not change a pixel.
 
     python benchmarks/frames_identical.py --base REV [--only NAME...]
-    python benchmarks/frames_identical.py save DIR        (this checkout's frames only)
+    python benchmarks/frames_identical.py save DIR [--stepping WAY]   (this checkout's frames only)
     python benchmarks/frames_identical.py compare DIR_A DIR_B
 
 With --base, REV is checked out into a temporary git worktree, and both
@@ -12,12 +12,15 @@ specular formulas, and mesh-file scenes written here as plain text (the
 same bytes for both commits) that take the paths a refactor of the passes
 moves: an OBJ with map_Kd, a PLY with vertex colors, a textured mesh with
 shadows, a transparent mesh in front of a textured one.
+--stepping renders this checkout's side in that way of [render] stepping
+(the anchored way draws the frames of the release before stepping).
 Exit status 0 when every frame is equal, 1 otherwise.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import subprocess
 import sys
@@ -95,7 +98,7 @@ def _write_inputs(folder: Path) -> list[Path]:
     return scenes
 
 
-def save(out: Path, only: list[str]) -> int:
+def save(out: Path, only: list[str], stepping: str | None = None) -> int:
     """Every case's frame as out/<scene>_<mode>_<formula>.npy; returns the count."""
     import numpy as np
     import scanshade
@@ -105,6 +108,8 @@ def save(out: Path, only: list[str]) -> int:
         if only and path.stem not in only:
             continue
         scene = scanshade.load_scene(path)
+        if stepping is not None:
+            scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, stepping=stepping))
         for mode in MODES:
             for formula in FORMULAS if mode in ("flat", "gouraud", "phong") else FORMULAS[:1]:
                 frame = scanshade.render(scene, shading=mode, specular=formula, size=SIZE)
@@ -132,22 +137,23 @@ def compare(a: Path, b: Path) -> int:
     return 0 if names and not bad else 1
 
 
-def _save_in_process(src: Path, out: Path, only: list[str], cache: Path) -> None:
+def _save_in_process(src: Path, out: Path, only: list[str], cache: Path, stepping: str | None = None) -> None:
     env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(cache))
     cmd = [sys.executable, str(Path(__file__).resolve()), "save", str(out)] + sum((["--only", n] for n in only), [])
+    cmd += ["--stepping", stepping] if stepping else []
     subprocess.run(cmd, env=env, check=True)
 
 
-def against(base: str, only: list[str]) -> int:
+def against(base: str, only: list[str], stepping: str | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         tree = tmp / "base"
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), base], check=True,
                        capture_output=True)
         try:
-            for side, src in (("a", tree / "src"), ("b", ROOT / "src")):
+            for side, src, way in (("a", tree / "src", None), ("b", ROOT / "src", stepping)):
                 (tmp / side).mkdir()
-                _save_in_process(src, tmp / side, only, tmp / f"cache_{side}")
+                _save_in_process(src, tmp / side, only, tmp / f"cache_{side}", way)
             print(f"{base} (a) against this checkout (b):")
             return compare(tmp / "a", tmp / "b")
         finally:
@@ -159,13 +165,14 @@ def main() -> int:
     parser.add_argument("command", nargs="*", help="save DIR | compare DIR_A DIR_B")
     parser.add_argument("--base", help="the commit to compare this checkout with")
     parser.add_argument("--only", action="append", default=[], help="a scene's file stem (repeatable)")
+    parser.add_argument("--stepping", help="this checkout's frames in this way of [render] stepping")
     args = parser.parse_args()
     if args.base:
-        return against(args.base, args.only)
+        return against(args.base, args.only, args.stepping)
     if args.command[:1] == ["save"] and len(args.command) == 2:
         out = Path(args.command[1])
         out.mkdir(parents=True, exist_ok=True)
-        print(f"{save(out, args.only)} frames saved in {out}")
+        print(f"{save(out, args.only, args.stepping)} frames saved in {out}")
         return 0
     if args.command[:1] == ["compare"] and len(args.command) == 3:
         return compare(Path(args.command[1]), Path(args.command[2]))

@@ -37,6 +37,7 @@ SIZES = {
     "two_lights": (96, 72),
     "desk_lamp": (96, 72),
     "teapot": (96, 72),
+    "gouraud_triangle": (40, 30),
 }
 DEFAULT_SIZE = (96, 72)   # for a scene not listed yet
 
@@ -211,6 +212,12 @@ def _teapot_band(scene, size):
     return _band([cylinder[ConvexHull(cylinder).vertices]], [box], size)
 
 
+def _triangle_band(scene, size):
+    # The one triangle of meshes/gouraud_triangle.ply, its corners written out here again.
+    corners = to_window(scene, size, [[3.3, 2.6, 0.0], [36.7, 9.2, 0.0], [12.5, 27.8, 0.0]])
+    return _band([corners], [corners], size)
+
+
 # scene -> (scene, size) -> (lowest, highest) fraction of pixels that differ
 # from the background in the filled modes (unlit, flat, gouraud, phong).
 COVERAGE = {
@@ -224,12 +231,15 @@ COVERAGE = {
     "desk_lamp": _desk_lamp_band,
     # 0.12..0.45: a cylinder inside the teapot .. its bounding box
     "teapot": _teapot_band,
+    # one triangle of 390 px^2 in 40 x 30: 0.325, 0.287..0.363 with the allowance
+    "gouraud_triangle": _triangle_band,
 }
 
 # The line modes draw the mesh's edges: at these sizes the edges are denser
 # than the pixels, so they cover at least this fraction of the filled
 # picture (hidden-line keeps only the visible edges).
-LINE_FILL = {"diffuse_spheres": 0.6, "specular_grid": 0.6, "two_lights": 0.6, "desk_lamp": 0.5, "teapot": 0.5}
+LINE_FILL = {"diffuse_spheres": 0.6, "specular_grid": 0.6, "two_lights": 0.6, "desk_lamp": 0.5, "teapot": 0.5,
+             "gouraud_triangle": 0.15}   # one triangle: its outline against its area
 
 
 # --- rendering, once per scene and mode -------------------------------------------

@@ -11,17 +11,21 @@ import pytest
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 
-@pytest.mark.parametrize("scene, mode", [("teapot", "gouraud"), ("teapot", "phong"), ("teapot", "hidden-line"),
-                                         # shadows, a texture, a glass and the separate specular color:
-                                         # the effect kernels, run in lanes (shading/variants.py)
-                                         ("desk_lamp", "gouraud"), ("desk_lamp", "phong")])
-def test_one_and_two_threads_give_bit_identical_frames(tmp_path, scene, mode):
+@pytest.mark.parametrize("scene, mode, stepping", [
+    ("teapot", "gouraud", "incremental"), ("teapot", "phong", "incremental"), ("teapot", "hidden-line", "incremental"),
+    # shadows, a texture, a glass and the separate specular color: the effect kernels, run in lanes
+    # (shading/variants.py)
+    ("desk_lamp", "gouraud", "incremental"), ("desk_lamp", "phong", "incremental"),
+    # the other ways of stepping, the float32 one through the opaque, the list and the shadow passes
+    ("teapot", "phong", "anchored"), ("desk_lamp", "phong", "incremental-float32")])
+def test_one_and_two_threads_give_bit_identical_frames(tmp_path, scene, mode, stepping):
     frames = []
     for threads in ("1", "2"):
         out = tmp_path / f"t{threads}.npy"
         env = dict(os.environ, NUMBA_NUM_THREADS=threads)
         subprocess.run([sys.executable, "-m", "scanshade", "render", str(SCENES / f"{scene}.toml"), "-o", str(out),
-                        "--shading", mode, "--size", "320x240"], env=env, check=True, capture_output=True)
+                        "--shading", mode, "--size", "320x240", "--stepping", stepping], env=env, check=True,
+                       capture_output=True)
         frames.append(np.load(out))
     assert frames[0].shape == (240, 320, 3)
     assert (frames[0] != frames[0][0, 0]).any()       # a picture, not a cleared frame

@@ -92,7 +92,7 @@ def fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, 
         xs, ys, zs, iws, attrs, tris, src.astype(np.int32), width=r.width, height=r.height,
         perspective=perspective, offset_factor=offset_factor, attr_buf=attr_buf,
         depth=framebuffer.scratch("depth", shape, np.float32), id_buf=framebuffer.scratch("ids", shape, np.int32),
-        clear=True, clear_attrs=clear_attrs, image_rows=image_rows, planar=planar)
+        clear=True, clear_attrs=clear_attrs, image_rows=image_rows, planar=planar, stepping=r.stepping)
     stats.add("raster", t)
     stats.fragments += fragments
     return depth, attr_buf, id_buf

@@ -156,6 +156,8 @@ BAD_SCENES = [
     pytest.param("[render\nwidth = 64\n" + OBJ, ["invalid TOML", "line 1"], id="invalid-toml"),
     pytest.param(OBJ + "material = { diffuse = [1, 1, 1],\n  shininess = 3 }\n", ["invalid TOML"],
                  id="inline-table-over-two-lines"),
+    pytest.param("[render]\nstepping = 'incremental32'\n" + OBJ, ["[render]", "stepping", "incremental32"],
+                 id="unknown-stepping"),
 ]
 
 
@@ -293,3 +295,32 @@ def test_a_written_file_gets_the_usual_permissions(tmp_path):
         assert (tmp_path / "kept.png").read_bytes() == b"new"
     finally:
         os.umask(umask)
+
+
+# --- stepping -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("way", ["incremental", "anchored", "incremental-float32"])
+def test_each_way_of_stepping_renders_and_is_explained(tmp_path, way):
+    out = tmp_path / f"{way}.npy"
+    assert_ok(run("render", TEAPOT, "-o", out, "--shading", "gouraud", *SMALL, "--stepping", way))
+    frame = np.load(out)
+    assert frame.shape == (48, 64, 3) and (frame != frame[0, 0]).any()
+    explain = run("render", TEAPOT, "--explain", "--stepping", way)
+    assert_ok(explain)
+    assert f"stepping: {way} (" in explain.output
+
+
+def test_an_unknown_way_of_stepping_is_a_usage_error(tmp_path):
+    result = run("render", TEAPOT, "-o", tmp_path / "t.png", "--stepping", "fast")
+    assert result.exit_code == 2 and "'fast' is not one of" in result.output
+    assert not (tmp_path / "t.png").exists()
+
+
+def test_the_scenes_stepping_key_is_the_default_the_option_overrides(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text(TEAPOT.read_text() + "\n", encoding="utf-8")
+    text = scene.read_text().replace("[render]\n", "[render]\nstepping = \"anchored\"\n", 1)
+    scene.write_text(text, encoding="utf-8")
+    assert "stepping: anchored (" in run("render", scene, "--explain").output
+    assert "stepping: incremental-float32 (" in run("render", scene, "--explain", "--stepping",
+                                                    "incremental-float32").output

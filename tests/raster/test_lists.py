@@ -8,9 +8,9 @@ count pass finds exactly the fragments the write pass records.
 import numpy as np
 import pytest
 
-from scanshade.kernelargs import as_input
+from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import snap
-from scanshade.raster.scanline import BAND, bin_triangles, list_bands, rasterize
+from scanshade.raster.scanline import BAND, STEPPING, bin_triangles, list_kernel, rasterize
 
 W, H = 37, 2 * BAND + 5   # more than one band, the last one short
 
@@ -25,36 +25,41 @@ def _triangles(seed, n):
     return fixed[:, 0].copy(), fixed[:, 1].copy(), zs, iws, attrs, np.arange(3 * n).reshape(n, 3)
 
 
-def _lists(xs, ys, zs, iws, attrs, tris, ids, opaque, perspective):
-    """Both passes of list_bands, as effects/blend.py runs them: (offsets, depth, face, attrs, found)."""
+def _lists(xs, ys, zs, iws, attrs, tris, ids, opaque, perspective, stepping="incremental"):
+    """Both passes of the way's list kernel, as effects/blend.py runs them: (offsets, depth, face, attrs)."""
+    list_bands, anchored = list_kernel(stepping)
+    # the argument types collect_fragments passes (effects/blend.py), so no signature of the tests' own
     tris = as_input(tris, np.int64)
+    xs, ys, ids = as_input(xs, np.int64), as_input(ys, np.int64), as_input(ids, np.int32)
+    zs, iws, attrs = as_input(zs, np.float64), as_input(iws, np.float64), as_attributes(attrs, len(xs))
     band_start, band_tris = bin_triangles(ys, tris, H)
     counts = np.zeros(H * W, np.int64)
     k = attrs.shape[1]
     none = np.zeros(0, np.float32), np.zeros(0, np.int32), np.zeros((0, k), np.float32)
-    counted = list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, band_start, band_tris, opaque, False,
-                         counts, *none)
+    counted = list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque,
+                         False, counts, *none)
     offsets = np.concatenate(([0], np.cumsum(counts)))
     depth, face, frag_attr = np.empty(offsets[-1], np.float32), np.empty(offsets[-1], np.int32), \
         np.empty((offsets[-1], k), np.float32)
     cursor = offsets[:-1].copy()
-    written = list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, band_start, band_tris, opaque, True,
-                         cursor, depth, face, frag_attr)
+    written = list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque,
+                         True, cursor, depth, face, frag_attr)
     assert counted == written == offsets[-1]
     np.testing.assert_array_equal(cursor, offsets[1:])
     return offsets, depth, face, frag_attr
 
 
+@pytest.mark.parametrize("stepping", list(STEPPING))
 @pytest.mark.parametrize("perspective", [True, False])
-def test_a_listed_fragment_has_the_bits_the_rasterizer_draws(perspective):
+def test_a_listed_fragment_has_the_bits_the_rasterizer_draws(perspective, stepping):
     xs, ys, zs, iws, attrs, tris = _triangles(5, 12)
     for t in range(len(tris)):
         one = tris[t:t + 1]
         ids = np.array([t], np.int32)
         depth, attr_buf, id_buf, frags = rasterize(xs, ys, zs, iws, attrs, one, ids, width=W, height=H,
-                                                   perspective=perspective)
+                                                   perspective=perspective, stepping=stepping)
         offsets, l_depth, l_face, l_attr = _lists(xs, ys, zs, iws, attrs, one, ids, np.ones((H, W), np.float32),
-                                                  perspective)
+                                                  perspective, stepping)
         drawn = (id_buf >= 0).ravel()
         np.testing.assert_array_equal(np.diff(offsets), drawn)
         assert frags == drawn.sum()

@@ -130,7 +130,7 @@ def barycentric_grid(fixed, width, height):
 # --- the rasterizer, called once ------------------------------------------------
 
 def raster_fixed(fixed, tris, width, height, *, z=None, iw=None, attrs=None, perspective=True,
-                 attr_buf=None):
+                 attr_buf=None, stepping="incremental"):
     """rasterize() on already snapped vertices; defaults: z = 0.5, 1/w = 1, no attributes."""
     fixed = np.asarray(fixed, dtype=np.int64)
     n = len(fixed)
@@ -140,7 +140,7 @@ def raster_fixed(fixed, tris, width, height, *, z=None, iw=None, attrs=None, per
     attrs = np.zeros((n, 0)) if attrs is None else np.asarray(attrs, float).reshape(n, -1)
     return rasterize(fixed[:, 0].copy(), fixed[:, 1].copy(), z, iw, attrs, tris,
                      np.arange(len(tris), dtype=np.int32), width=width, height=height,
-                     perspective=perspective, attr_buf=attr_buf)
+                     perspective=perspective, attr_buf=attr_buf, stepping=stepping)
 
 
 def cover_once(fixed, tris, width, height):

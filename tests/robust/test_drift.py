@@ -1,4 +1,4 @@
-"""Hard case 1: no drift on 16384-px spans and 16384-row edges, at any subpixel offset.
+"""Hard case 1: 16384-px spans and 16384-row edges, at any subpixel offset, within bound.
 
 The stepped value at every covered pixel is compared with the exact
 interpolant of the snapped triangle (barycentric weights from exact integer
@@ -6,8 +6,10 @@ edge functions). Bounds: within 1e-4 of the value range in the renderer's
 own float32 buffers (the required bound), and within the float64 bound of
 raster/scanline.py's precision essay, 12u (max|c_i| + r) screen-linear and
 60u max|c_i| w_max / w_min perspective, when the attribute buffer is float64
-(the reference's own rounding, below 6u max|c_i|, is allowed on top).
-Neither depends on the span's length or the edge's height.
+(the reference's own rounding, below 6u max|c_i|, is allowed on top) in
+the anchored way, whose bound depends on neither the span's length nor
+the edge's height. The stepped ways' bounds grow with the distance from
+the anchor: tests/robust/test_stepping.py.
 """
 
 import numpy as np
@@ -39,7 +41,7 @@ def exact_values(lam, vals, w, perspective):
     return lam @ vals
 
 
-def draw(shape, offset, tall, seed, perspective, float64_buffer):
+def draw(shape, offset, tall, seed, perspective, float64_buffer, stepping="incremental"):
     rng = np.random.default_rng(seed)
     pts = np.array(SHAPES[shape]) + np.asarray(offset)
     width, height = (LONG, SHORT) if not tall else (SHORT, LONG)
@@ -51,7 +53,7 @@ def draw(shape, offset, tall, seed, perspective, float64_buffer):
     vals = rng.uniform(-1.0, 1.0, (3, 4))
     buf = np.zeros((height, width, 4)) if float64_buffer else None
     depth, attr, ids, frags = raster_fixed(fixed, [[0, 1, 2]], width, height, z=z, iw=1.0 / w, attrs=vals,
-                                           perspective=perspective, attr_buf=buf)
+                                           perspective=perspective, attr_buf=buf, stepping=stepping)
     mask = ids >= 0
     lam = barycentric_grid(fixed, width, height)[mask]
     return fixed, z, w, vals, depth, attr, mask, lam
@@ -59,9 +61,9 @@ def draw(shape, offset, tall, seed, perspective, float64_buffer):
 
 @examples(24)
 @given(shape=st.sampled_from(sorted(SHAPES)), tall=st.booleans(), offset=offsets,
-       seed=st.integers(0, 2 ** 32 - 1), perspective=st.booleans())
-def test_float32_buffers_stay_within_1e4_of_the_range(shape, tall, offset, seed, perspective):
-    fixed, z, w, vals, depth, attr, mask, lam = draw(shape, offset, tall, seed, perspective, False)
+       seed=st.integers(0, 2 ** 32 - 1), perspective=st.booleans(), stepping=st.sampled_from(["incremental", "anchored"]))
+def test_float32_buffers_stay_within_1e4_of_the_range(shape, tall, offset, seed, perspective, stepping):
+    fixed, z, w, vals, depth, attr, mask, lam = draw(shape, offset, tall, seed, perspective, False, stepping)
     assert mask.sum() > 16384 * 2                 # really long spans (or tall edges)
     r = vals.max(axis=0) - vals.min(axis=0)
     err = np.abs(attr[mask] - exact_values(lam, vals, w, perspective)) / r
@@ -75,10 +77,11 @@ def test_float32_buffers_stay_within_1e4_of_the_range(shape, tall, offset, seed,
 @pytest.mark.parametrize("tall", [False, True], ids=["16384x8", "8x16384"])
 @pytest.mark.parametrize("shape", sorted(SHAPES))
 @pytest.mark.parametrize("perspective", [False, True], ids=["screen", "perspective"])
-def test_float64_stepping_meets_the_essays_bound_at_every_span_length(shape, tall, perspective):
+def test_float64_anchored_way_meets_the_essays_bound_at_every_span_length(shape, tall, perspective):
+    # The anchored way's bound is flat in the span's length; the stepped ways': test_stepping.py.
     worst = 0.0
     for seed, offset in enumerate([(1 / 512, 255 / 256), (0.3141, 0.2718)]):
-        fixed, z, w, vals, _, attr, mask, lam = draw(shape, offset, tall, seed, perspective, True)
+        fixed, z, w, vals, _, attr, mask, lam = draw(shape, offset, tall, seed, perspective, True, "anchored")
         err = np.abs(attr[mask] - exact_values(lam, vals, w, perspective))
         scale = np.abs(vals).max(axis=0)
         r = vals.max(axis=0) - vals.min(axis=0)

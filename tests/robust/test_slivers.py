@@ -25,9 +25,12 @@ values = st.tuples(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0)
 depths = st.tuples(*[st.floats(0.0, 0.999)] * 3)     # below the cleared depth 1, so LESS never hides coverage
 
 
-def check_triangle(fixed, z, w, attrs, perspective):
+WAYS = ("incremental", "anchored", "incremental-float32")
+
+
+def check_triangle(fixed, z, w, attrs, perspective, stepping="incremental"):
     depth, attr, ids, frags = raster_fixed(fixed, [[0, 1, 2]], W, H, z=z, iw=1.0 / w, attrs=attrs,
-                                           perspective=perspective)
+                                           perspective=perspective, stepping=stepping)
     mask = ids >= 0
     np.testing.assert_array_equal(mask, covered_exact(fixed, (0, 1, 2), W, H))
     assert frags == mask.sum()
@@ -38,7 +41,7 @@ def check_triangle(fixed, z, w, attrs, perspective):
     return mask
 
 
-def exact_errors(fixed, z, attrs, mask):
+def exact_errors(fixed, z, attrs, mask, stepping):
     """(depth error, attribute error) of a screen-linear raster against exact rationals.
 
     Attributes go to a float64 buffer, so their error is the stepping's own;
@@ -46,7 +49,7 @@ def exact_errors(fixed, z, attrs, mask):
     """
     buf = np.zeros((H, W, attrs.shape[1]))
     depth, _, ids, _ = raster_fixed(fixed, [[0, 1, 2]], W, H, z=z, attrs=attrs, perspective=False,
-                                    attr_buf=buf)
+                                    attr_buf=buf, stepping=stepping)
     assert ((ids >= 0) == mask).all()
     worst_z = worst_a = 0.0
     for y, x in zip(*np.nonzero(mask)):
@@ -59,21 +62,25 @@ def exact_errors(fixed, z, attrs, mask):
 
 @examples(150)
 @given(tri=thin_triangles(W, H), z=depths, w=st.tuples(*[st.floats(0.01, 100.0)] * 3),
-       a=st.tuples(values, values, values), perspective=st.booleans())
-def test_thin_float_triangles_cover_exactly_and_never_overshoot(tri, z, w, a, perspective):
+       a=st.tuples(values, values, values), perspective=st.booleans(), stepping=st.sampled_from(WAYS))
+def test_thin_float_triangles_cover_exactly_and_never_overshoot(tri, z, w, a, perspective, stepping):
     fixed = snapped(tri)
-    check_triangle(fixed, np.array(z), np.array(w), np.array(a), perspective)
+    check_triangle(fixed, np.array(z), np.array(w), np.array(a), perspective, stepping)
 
 
 @examples(120)
-@given(fixed=lattice_slivers(W, H), z=depths, a=st.tuples(values, values, values), perspective=st.booleans())
-def test_lattice_slivers_with_far_vertices_stay_exact(fixed, z, a, perspective):
+@given(fixed=lattice_slivers(W, H), z=depths, a=st.tuples(values, values, values), perspective=st.booleans(),
+       stepping=st.sampled_from(WAYS))
+def test_lattice_slivers_with_far_vertices_stay_exact(fixed, z, a, perspective, stepping):
     z, attrs = np.array(z), np.array(a)
-    mask = check_triangle(fixed, z, np.array([1.0, 2.0, 4.0]), attrs, perspective)
+    mask = check_triangle(fixed, z, np.array([1.0, 2.0, 4.0]), attrs, perspective, stepping)
     if mask.any() and not perspective:
-        err_z, err_a = exact_errors(fixed, z, attrs, mask)
-        r = np.ptp(attrs, axis=0).max()
-        assert err_a <= 12 * U * (np.abs(attrs).max() + r) + 4 * U     # + the reference's own rounding
+        err_z, err_a = exact_errors(fixed, z, attrs, mask, stepping)
+        scale, r = np.abs(attrs).max(), np.ptp(attrs, axis=0).max()
+        # the essay's bound of the way, at most 15 rows and 4 blocks of 8 from an anchor in 32 x 32
+        bound = {"anchored": 12 * U * (scale + r), "incremental": U * (14 + 7 * 15 + 4) * scale + 10 * U * r,
+                 "incremental-float32": 2.0 ** -24 * ((2 + 32 + 2 * 15) * scale + r)}[stepping]
+        assert err_a <= bound + 4 * U     # + the reference's own rounding
         assert err_z <= 2.0 ** -24 + 12 * U * 2                          # + float32's half ulp below 1
 
 
@@ -88,18 +95,18 @@ def test_the_thinnest_covering_sliver_reaching_across_the_guard_band():
     z = np.array([0.1, 0.9, 0.5])
     attrs = np.array([[0.0], [1.0], [0.25]])
     drawn = 0
-    for sx in (1, -1):
-        for sy in (1, -1):
-            flip = np.array([sx, sy])
-            fixed = np.array([c - d * flip, c + np.array([-y, x]) * flip, c])
-            mask = check_triangle(fixed, z, np.ones(3), attrs, False)
-            if mask[7, 5]:
-                depth, attr, _, _ = raster_fixed(fixed, [[0, 1, 2]], W, H, z=z, attrs=attrs, perspective=False)
-                lam = [float(l) for l in exact_barycentric(fixed, (0, 1, 2), 5, 7)]
-                assert abs(depth[7, 5] - np.dot(lam, z)) < 1e-7
-                assert abs(attr[7, 5, 0] - np.dot(lam, attrs[:, 0])) < 1e-7
-                drawn += 1
-    assert drawn >= 1
+    for sx, sy, way in [(sx, sy, way) for sx in (1, -1) for sy in (1, -1) for way in WAYS]:
+        flip = np.array([sx, sy])
+        fixed = np.array([c - d * flip, c + np.array([-y, x]) * flip, c])
+        mask = check_triangle(fixed, z, np.ones(3), attrs, False, way)
+        if mask[7, 5]:
+            depth, attr, _, _ = raster_fixed(fixed, [[0, 1, 2]], W, H, z=z, attrs=attrs, perspective=False,
+                                             stepping=way)
+            lam = [float(l) for l in exact_barycentric(fixed, (0, 1, 2), 5, 7)]
+            assert abs(depth[7, 5] - np.dot(lam, z)) < 1e-7
+            assert abs(attr[7, 5, 0] - np.dot(lam, attrs[:, 0])) < 1e-7
+            drawn += 1
+    assert drawn >= len(WAYS)
 
 
 @examples(25)

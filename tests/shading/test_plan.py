@@ -25,6 +25,7 @@ EXPECTED = {
     # texture, a glass, and the varnish's highlight added after the texture
     "desk_lamp.toml": {"local lights", "attenuation", "spotlights", "specular", "global ambient", "emission",
                        "shadows", "textures", "transparency", "separate specular"},
+    "gouraud_triangle.toml": {"global ambient"},                            # no light: the vertex colors
 }
 
 

@@ -32,10 +32,10 @@ import numpy as np
 from numba import njit, prange
 
 from scanshade.kernelargs import as_attributes, as_input
-from scanshade.raster.scanline import bin_triangles, list_bands
+from scanshade.raster.scanline import bin_triangles, list_kernel
 
 
-def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspective=True):
+def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspective=True, stepping="incremental"):
     """Every fragment of the triangles in front of opaque_depth (window rows), grouped by pixel.
 
     Takes what raster/scanline.rasterize takes. Returns (offsets, depth,
@@ -48,17 +48,18 @@ def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspe
     xs, ys, ids = as_input(xs, np.int64), as_input(ys, np.int64), as_input(ids, np.int32)
     zs, iws = as_input(zs, np.float64), as_input(iws, np.float64)
     band_start, band_tris = bin_triangles(ys, tris, height)
+    list_bands, anchored = list_kernel(stepping)
     counts = np.zeros(height * width, np.int64)
     k_attr = attrs.shape[1]
     none_f, none_i, none_a = np.zeros(0, np.float32), np.zeros(0, np.int32), np.zeros((0, k_attr), np.float32)
-    list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), band_start, band_tris, opaque_depth, False,
-               counts, none_f, none_i, none_a)
+    list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), anchored, band_start, band_tris, opaque_depth,
+               False, counts, none_f, none_i, none_a)
     offsets = np.concatenate(([0], np.cumsum(counts)))
     total = int(offsets[-1])
     depth, face, frag_attr = np.empty(total, np.float32), np.empty(total, np.int32), np.empty((total, k_attr), np.float32)
     cursor = offsets[:-1].copy()
-    list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), band_start, band_tris, opaque_depth, True,
-               cursor, depth, face, frag_attr)
+    list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), anchored, band_start, band_tris, opaque_depth,
+               True, cursor, depth, face, frag_attr)
     pixel = np.repeat(np.arange(height * width, dtype=np.int64), counts)
     return offsets, depth, face, frag_attr, pixel
 

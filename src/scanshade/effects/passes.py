@@ -317,7 +317,7 @@ def _opaque_pass(ctx, items, color, stats):
         xs, ys, zs, iws, attrs, tris, src, width=r.width, height=r.height,
         perspective=r.interpolation == "perspective", clear=True, clear_attrs=None,
         depth=framebuffer.scratch("depth", shape, np.float32), id_buf=framebuffer.scratch("ids", shape, np.int32),
-        attr_buf=framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32))
+        attr_buf=framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32), stepping=r.stepping)
     stats.fragments += fragments
     t = stats.add("raster", t)
     ids = id_buf.reshape(-1)
@@ -340,7 +340,7 @@ def _transparent_pass(ctx, items, depth, color, stats):
     xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
     t = stats.add("geometry", t)
     offsets, frag_depth, faces, frag_attrs, pixels = blend.collect_fragments(
-        xs, ys, zs, iws, attrs, tris, src, depth, perspective=r.interpolation == "perspective")
+        xs, ys, zs, iws, attrs, tris, src, depth, perspective=r.interpolation == "perspective", stepping=r.stepping)
     stats.fragments += len(frag_depth)
     t = stats.add("raster", t)
     shaded, alpha = _shade(ctx, batch, frag_attrs, faces, pixels)

@@ -163,14 +163,14 @@ def light_views(light_row_position, light_row_direction, light, points, size) ->
 
 # --- drawing the maps --------------------------------------------------------------------
 
-def _draw_depth(view: _View, eye_points: np.ndarray, faces: np.ndarray, size: int) -> np.ndarray:
+def _draw_depth(view: _View, eye_points: np.ndarray, faces: np.ndarray, size: int, stepping: str) -> np.ndarray:
     """The view's map: window depth from the rasterizer, made linear 0..1 over near..far."""
     clip = np.hstack([eye_points, np.ones((len(eye_points), 1))]) @ (view.proj @ view.view).T
     none = np.zeros((len(clip), 0))
     pos, _, tris, src = clip_triangles(clip, none, faces, size, size)
     xs, ys, zs, iws = _window(pos, tris, size)
     depth, _, _, _ = rasterize(xs, ys, zs, iws, np.zeros((len(pos), 0)), tris, src.astype(np.int32),
-                               width=size, height=size, perspective=False)
+                               width=size, height=size, perspective=False, stepping=stepping)
     if view.ortho:
         return depth   # glOrtho's window z is (d - near) / (far - near) already
     n, f = view.near, view.far
@@ -221,7 +221,7 @@ def build_maps(scene, packed_lights, slots_of_lights, casters, receivers) -> Sha
         row = packed_lights[index]
         first = len(views)
         for view in light_views(row[L_POS:L_POS + 4], row[L_DIR:L_DIR + 3], light, fit_points, size):
-            maps.append(_draw_depth(view, caster_points, caster_faces, size).reshape(-1))
+            maps.append(_draw_depth(view, caster_points, caster_faces, size, scene.render.stepping).reshape(-1))
             views.append(_view_row(view, offset, size))
             offset += size * size
         local = row[L_POS + 3] != 0.0

@@ -1,41 +1,68 @@
-"""The scanline walk: bands of rows, active edges, spans, anchored incremental stepping.
+"""The scanline walk: bands of rows, active edges, spans, values stepped down the edges and across.
 
 Every triangle is set up from its snapped vertices (raster/edges.py): its
 edge table is the major edge eMaj (vMin -> vMax) and the two minor edges
 eBot (vMin -> vMid) and eTop (vMid -> vMax). Each scanline's span runs from
-the left edge's first pixel to the right edge's, both stepped exactly in
-integers. Every interpolated quantity (depth, 1/w, and K attributes) is a
-plane over the window, ``c(x, y) = c0 + (x - x0) dcdx + (y - y0) dcdy``,
-and is evaluated
+the left edge's first pixel ql to the right edge's, both stepped exactly
+in integers (the DDA). Every interpolated quantity (depth, 1/w, and K
+attributes) is a plane over the window, and is carried in one of three
+ways ([render] stepping):
 
-    at the left edge:   C(y) = (E0 c0 + E1 c1 + E2 c2) / det     (anchored afresh on every row)
-    across the span:    c(x0 + k) = C(y) + k dcdx                (the closed form of c(x+1) = c(x) + dcdx)
+  incremental (the default)
+    down the edge:   C(y + 1) = C(y) + R(s)        s = ql(y + 1) - ql(y), step_q or step_q + 1
+    across the span: c(x + 1) = c(x) + dcdx        in blocks of 8: c_j = c + j dcdx, then c += 8 dcdx
+  anchored
+    every row:       C(y) = (E0 c0 + E1 c1 + E2 c2) / det
+    across the span: c(ql + k) = C(y) + k dcdx     (the closed form: one block)
+  incremental-float32 (the textbook's stepper)
+    as incremental, the attributes carried in float32 one pixel at a time;
+    depth and 1/w as in incremental, so visibility is the same
 
-with E0, E1, E2 the edge functions of the span's first pixel center over
-the snapped triangle: exact integers (raster/edges.py bounds them below
-2^59) whose sum is det, twice the triangle's area in 1/256 px units.
+with E0, E1, E2 the edge functions of a pixel center over the snapped
+triangle: exact integers (raster/edges.py bounds them below 2^59) whose
+sum is det, twice the triangle's area in 1/256 px units. R(s), the row
+step, is made of the exact integer increments of the edge functions for
+the move (s, 1), divided by det: sum of dE_i / det c_i. Never dcdy +
+s dcdx, which would multiply a sliver's huge dcdx by the x advance.
 
-Precision (u = 2^-53, the unit roundoff of float64; r the range of a
-channel's vertex values): nothing is carried from one row to the next, so
-no error accumulates along an edge, however tall. The anchor is a convex
-combination whose weights E_i / det are exact up to three roundings:
-|C - c| <= 6u max|c_i|. Across the span, the rounding of dcdx is below
-5u (|d1| |e2y| + |d2| |e1y|) / |det| <= 10u r h / |det| (d the value
-differences, e the edge vectors, h the triangle's height), while a row's
-span is a chord of the triangle, at most |det| / h long: k times the error
-of dcdx stays below 10u r, however long the span. A sliver's huge dcdx
-comes with a proportionally short span, and no large coordinate ever
-multiplies a large gradient. In all, a stepped value errs by less than
-12u (max|c_i| + r), about 1.3e-15 of the values, for spans of 16384 px or
-edges of 16384 rows alike. In perspective c/w and 1/w each carry that
-error and their quotient about 60u max|c_i| w_max / w_min. Measured in
-float64 buffers (tests/robust/test_drift.py): below 1.5e-15 of r
-screen-linear, 3e-14 in perspective with w_max / w_min up to 8. The
-buffers are float32, whose own rounding, 2^-24 of the magnitude, is then
-the larger term (below 5e-7 of r measured). Finally every channel, depth
-and 1/w too, is clamped to its range over the three vertices, since a
-pixel center inside the triangle is a convex combination of them:
-rounding can never overshoot, and 1/w stays positive.
+Anchors, exactly where the structure forces them, and nowhere else:
+- at a triangle's first row with pixels on screen in each 16-row band
+  (bands run in parallel and must not depend on each other);
+- after a row whose span was empty or off screen;
+- at x_begin of a span clipped on the left (a guard-band span can start
+  2^19 px off screen), while C(y) at ql goes on down the edge.
+
+Precision (u = 2^-53, the unit roundoff of float64; M = max|c_i|; r the
+range of a channel's vertex values; m the rows since the row's anchor,
+m < 16; b the blocks and k the pixels since the span's first value):
+- An anchor is a convex combination whose weights E_i / det are exact up
+  to three roundings: |C - c| <= 6u M.
+- dcdx errs by less than 5u (|d1| |e2y| + |d2| |e1y|) / |det| <=
+  10u r h / |det| (d the value differences, e the edge vectors, h the
+  triangle's height), while a row's span is a chord of the triangle, at
+  most |det| / h long: k times the error of dcdx stays below 10u r,
+  however long the span. A sliver's huge dcdx comes with a
+  proportionally short span.
+- A row step's weights dE_i / det change barycentric weights between two
+  centers inside the triangle, each at most 1 in magnitude: R(s) errs by
+  at most 6u M, and its addition by u M, 7u M a row.
+- A block step c += 8 dcdx rounds once (8 dcdx is exact): u M a block.
+So, screen-linear:
+  anchored:             |c - exact| <= 12u (M + r)                      flat in k and m
+  incremental:          |c - exact| <= u (14 + 7m + b) M + 10u r         b = k / 8
+  incremental-float32:  |c - exact| <= u32 (2 + k + 2m) M + u32 r        u32 = 2^-24
+At the far end of a 16384-px span the default's bound is about
+2.3e-13 M (measured: 2e-14 M), far inside 1e-10; the float32 stepper's is
+1e-3 M (measured: 3e-4 M), which an 8-bit picture shows on a faint ramp
+(tests/robust/test_stepping.py; `scanshade bench --stepping all`). In
+perspective c/w and 1/w each carry that error and their quotient about
+w_max / w_min times it. The frame's buffers are float32, whose own
+rounding, 2^-24 of the magnitude, is larger than the default's error at
+every span length: in float32 frames the default and the anchored way
+differ at one value in millions. Finally every channel, depth and 1/w
+too, is clamped to its range over the three vertices, since a pixel
+center inside the triangle is a convex combination of them: rounding can
+never overshoot, and 1/w stays positive, in every way.
 
 Perspective: with `perspective` the attributes are stepped as c/w with 1/w
 beside them and divided per pixel (OpenGL's result); otherwise they are
@@ -78,7 +105,8 @@ from numba import njit, prange
 from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 from scanshade.raster.framebuffer import fill_values, pixel_block
-from scanshade.raster.spans import A, IW, Z, depth_span, list_span
+from scanshade.raster.spans import (A, BLOCK, IW, Z, depth_span, depth_span_f32, list_span, list_span_f32,
+                                    settle_f32, settle_f64)
 from scanshade.raster.tasks import lanes, take, task_counter
 
 BAND = 16
@@ -192,16 +220,49 @@ def _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, row):
 
 
 @njit(cache=True, inline="always")
+def _row_step(xs, ys, v0, v1, v2, det, s, vals, out):
+    """out = the change of every channel from pixel (x, y) to (x + s, y + 1), any x and y.
+
+    Made from the exact integer increments of the edge functions over the
+    snapped triangle, divided by det: the changes of the barycentric
+    weights, each at most 1 in magnitude between two centers inside the
+    triangle. Not dc/dy + s dc/dx, which would multiply a sliver's huge
+    dc/dx by the x advance.
+    """
+    dy = SUBPIXEL
+    dx = s * SUBPIXEL
+    w0 = (xs[v2] - xs[v1]) * dy - (ys[v2] - ys[v1]) * dx
+    w1 = (xs[v0] - xs[v2]) * dy - (ys[v0] - ys[v2]) * dx
+    w2 = -w0 - w1
+    l0, l1, l2 = w0 / det, w1 / det, w2 / det
+    for c in range(vals.shape[1]):
+        out[c] = l0 * vals[0, c] + l1 * vals[1, c] + l2 * vals[2, c]
+
+
+_NO_STEP = -(1 << 62)   # no x advance has this value: an empty entry of the row-step cache
+
+
+@njit(cache=True, inline="always")
 def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height, width,
-          vals, gx, gy, row, lo, hi, span, target):
+          anchored, blocks, scratch, span, settle, target):
     """Triangle t's rows in [band_y0, band_y1), each row's pixels on screen handed to `span`.
 
-    span is a writer of raster/spans.py, with its target. The walk decides
-    where values are anchored (every row, at the span's first pixel ql,
-    which may lie left of the screen) and hands the writer that row's
-    values. Window row y goes to buffer row y, or height - 1 - y with
-    `flip` (image order, row 0 at the top).
+    span is a writer of raster/spans.py, with its target; settle rounds a
+    carried row as the way carries it (spans.settle_f64 or settle_f32).
+    The walk decides where values are anchored. With `anchored`, every
+    row at its first pixel ql (which may lie left of the screen). Otherwise
+    the row's first value is the last row's plus a row step (_row_step:
+    one for each x advance the left edge's DDA makes, step_q or
+    step_q + 1, found again in a cache of two), anchored only at the
+    triangle's first row with pixels on screen in this band and after a
+    row without; a span clipped on the left starts from an anchor at
+    x_begin of its own, while the row's value at ql goes on down the edge.
+    With `blocks` the span is handed over in blocks of BLOCK pixels, the
+    values stepped c += BLOCK dc/dx between them; else whole. Window row
+    y goes to buffer row y, or height - 1 - y with `flip` (image order,
+    row 0 at the top).
     """
+    vals, gx, gy, row, lo, hi, steps, base = scratch
     v0, v1, v2 = sort_by_y(xs, ys, tris[t, 0], tris[t, 1], tris[t, 2])
     r_begin = max(first_row(ys[v0]), band_y0)
     r_end = min(first_row(ys[v2]), band_y1)
@@ -210,8 +271,12 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
     det = (xs[v1] - xs[v0]) * (ys[v2] - ys[v0]) - (xs[v2] - xs[v0]) * (ys[v1] - ys[v0])
     if det == 0:
         return 0
+    n_chan = vals.shape[1]
     ready = False   # channels set up at the first pixel: most small triangles have none
     z_offset = 0.0
+    carried = False     # row holds the last row's values at its ql
+    ql_last = 0
+    step0, step1, victim = _NO_STEP, _NO_STEP, 0   # the x advances whose row steps steps[0], steps[1] hold
     # The mid vertex right of eMaj (pointing up) puts eMaj on the left.
     major_left = det > 0
     r_mid = first_row(ys[v1])
@@ -238,9 +303,51 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
                     if offset_factor != 0.0:
                         z_offset = offset_factor * (max(abs(gx[Z]), abs(gy[Z])) + _POLYGON_OFFSET_UNITS)
                     ready = True
-                _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
+                clipped = ql < x_begin and not anchored
+                if carried and not anchored:   # C(y) = C(y - 1) + the step of this x advance
+                    s = ql - ql_last
+                    if s == step0:
+                        k = 0
+                    elif s == step1:
+                        k = 1
+                    else:   # the older entry makes room: the DDA's two advances, or a switch of edges
+                        k = victim
+                        _row_step(xs, ys, v0, v1, v2, det, s, vals, steps[k])
+                        if k == 0:
+                            step0 = s
+                        else:
+                            step1 = s
+                        victim = 1 - k
+                    for c in range(n_chan):
+                        row[c] += steps[k, c]
+                for which in range(2):   # the anchors this row needs: the row's at ql, the span's at x_begin
+                    if which == 0 and (anchored or not carried):
+                        qx, out = ql, row
+                    elif which == 1 and clipped:
+                        qx, out = x_begin, base
+                    else:
+                        continue
+                    _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, out)
+                settle(row, n_chan)   # the row as the way carries it (a float32 writer rounds its own start)
+                first = x_begin if clipped else ql
+                if not clipped:
+                    for c in range(n_chan):
+                        base[c] = row[c]
+                length = BLOCK if blocks else x_end - first
                 yb = height - 1 - y if flip else y
-                written += span(yb, ql, x_begin, x_end, row, gx, z_offset, lo, hi, ids[t], perspective, target)
+                xb = first
+                while xb < x_end:   # one call: the writer is inlined, and a second call site would copy it
+                    xe = min(xb + length, x_end)
+                    written += span(yb, xb, max(xb, x_begin), xe, base, gx, z_offset, lo, hi, ids[t],
+                                    perspective, target)
+                    if xe < x_end:
+                        for c in range(n_chan):
+                            base[c] += length * gx[c]
+                    xb = xe
+                carried = True
+                ql_last = ql
+            else:
+                carried = False
             q_maj, e_maj = edge_step(q_maj, e_maj, maj[2], maj[3], maj[4])
             q_mnr, e_mnr = edge_step(q_mnr, e_mnr, mnr[2], mnr[3], mnr[4])
             y += 1
@@ -267,47 +374,71 @@ def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_fl
             fill_values(attr_flat, r * width * k_attr, (r + 1) * width * k_attr, attr_block)
 
 
+@njit(cache=True, inline="always")
+def _scratch(n_chan):
+    """A lane's scratch rows for the walk: vertex values, gradients, the row, ranges, row steps, a span's."""
+    return (np.empty((3, n_chan)), np.empty(n_chan), np.empty(n_chan), np.empty(n_chan), np.empty(n_chan),
+            np.empty(n_chan), np.empty((2, n_chan)), np.empty(n_chan))
+
+
 @njit(cache=True, parallel=True)
-def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar,
+def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar, anchored,
                  band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, n_lanes):
     """Every band in parallel, on n_lanes lanes (raster/tasks.py); returns the number of fragments
-    that passed the depth test.
+    that passed the depth test. Values stepped in float64: anchored or incremental (_walk).
 
     A band first clears its rows of the buffers asked for: depth to 1,
     ids to -1, attributes to attr_clear (an empty attr_clear leaves them;
     it must be empty for `planar` row planes, which rasterize checks).
     """
-    height, width = depth.shape[0], depth.shape[1]
-    n_bands = band_start.shape[0] - 1
-    n_chan = attrs.shape[1] + A
-    written = np.zeros(n_bands, np.int64)
+    written = np.zeros(band_start.shape[0] - 1, np.int64)
     attr_block = pixel_block(attr_clear, attr_buf.dtype)
     attr_flat = attr_buf.reshape(attr_buf.size)
     bands = task_counter()
+    height, width = depth.shape[0], depth.shape[1]
     for _ in prange(n_lanes):      # each lane takes bands as it comes free (raster/tasks.py)
-        vals = np.empty((3, n_chan))
-        gx = np.empty(n_chan)
-        gy = np.empty(n_chan)
-        row = np.empty(n_chan)
-        lo = np.empty(n_chan)
-        hi = np.empty(n_chan)
+        scratch = _scratch(attrs.shape[1] + A)
         target = (planar, depth, attr_buf, id_buf)
         b = take(bands)
-        while b < n_bands:
-            y0 = b * BAND
-            y1 = min(y0 + BAND, height)
+        while b < written.shape[0]:
+            y0, y1 = b * BAND, min((b + 1) * BAND, height)
             _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
             for j in range(band_start[b], band_start[b + 1]):
-                t = band_tris[j]
-                written[b] += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip,
-                                    height, width, vals, gx, gy, row, lo, hi, depth_span, target)
+                written[b] += _walk(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
+                                    flip, height, width, anchored, not anchored, scratch, depth_span, settle_f64, target)
+            b = take(bands)
+    return written.sum()
+
+
+@njit(cache=True, parallel=True)
+def raster_bands_f32(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar,
+                     band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, n_lanes):
+    """raster_bands with the attributes carried in float32 (stepping = "incremental-float32"): a
+    kernel of its own, compiled only for a scene that asks for that way."""
+    written = np.zeros(band_start.shape[0] - 1, np.int64)
+    attr_block = pixel_block(attr_clear, attr_buf.dtype)
+    attr_flat = attr_buf.reshape(attr_buf.size)
+    bands = task_counter()
+    height, width = depth.shape[0], depth.shape[1]
+    # The lane loop of raster_bands written out again: as an inlined function of their own, Numba's
+    # inliner copied the whole walk a second time for both kernels (7 s more to compile).
+    for _ in prange(n_lanes):
+        scratch = _scratch(attrs.shape[1] + A)
+        target = (planar, depth, attr_buf, id_buf, np.empty(attrs.shape[1] + A), np.empty(attrs.shape[1] + A))
+        b = take(bands)
+        while b < written.shape[0]:
+            y0, y1 = b * BAND, min((b + 1) * BAND, height)
+            _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
+            for j in range(band_start[b], band_start[b + 1]):
+                written[b] += _walk(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
+                                    flip, height, width, False, False, scratch, depth_span_f32, settle_f32, target)
             b = take(bands)
     return written.sum()
 
 
 @njit(cache=True)
-def _list_triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, height, width,
-                   vals, gx, gy, row, lo, hi, target):
+def _list_triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, height, width,
+                   scratch, target):
     """The walk with the list writer, window rows, no offset: a function of its own, not inlined.
 
     Inlined into list_bands' parallel loop it would take that kernel twice
@@ -315,11 +446,33 @@ def _list_triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, persp
     a call per triangle costs little.
     """
     return _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
-                 vals, gx, gy, row, lo, hi, list_span, target)
+                 anchored, not anchored, scratch, list_span, settle_f64, target)
+
+
+@njit(cache=True)
+def _list_triangle_f32(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, height,
+                       width, scratch, target):
+    """_list_triangle with the attributes carried in float32."""
+    return _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
+                 False, False, scratch, list_span_f32, settle_f32, target)
+
+
+@njit(cache=True, inline="always")
+def _list_band(b, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque_depth,
+               target, triangle):
+    height, width = opaque_depth.shape[0], opaque_depth.shape[1]
+    scratch = _scratch(attrs.shape[1] + A)
+    y0 = b * BAND
+    y1 = min(y0 + BAND, height)
+    found = 0
+    for j in range(band_start[b], band_start[b + 1]):
+        found += triangle(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored,
+                          height, width, scratch, target)
+    return found
 
 
 @njit(cache=True, parallel=True)
-def list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, band_start, band_tris, opaque_depth, write,
+def list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque_depth, write,
                cursor, frag_depth, frag_face, frag_attr):
     """The fragments in front of opaque_depth (window rows), listed per pixel by the same walk as
     raster_bands (raster/spans.py: list_span): write False counts them into cursor, write True
@@ -328,29 +481,38 @@ def list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, band_start, band_
     Every band in parallel, as bin_triangles binned them: a band's pixels
     are written by one thread alone, in submission order.
     """
-    height, width = opaque_depth.shape[0], opaque_depth.shape[1]
-    n_bands = band_start.shape[0] - 1
-    n_chan = attrs.shape[1] + A
-    found = np.zeros(n_bands, np.int64)
-    for b in prange(n_bands):
-        vals = np.empty((3, n_chan))
-        gx = np.empty(n_chan)
-        gy = np.empty(n_chan)
-        row = np.empty(n_chan)
-        lo = np.empty(n_chan)
-        hi = np.empty(n_chan)
-        target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr)
-        y0 = b * BAND
-        y1 = min(y0 + BAND, height)
-        for j in range(band_start[b], band_start[b + 1]):
-            found[b] += _list_triangle(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective,
-                                       height, width, vals, gx, gy, row, lo, hi, target)
+    found = np.zeros(band_start.shape[0] - 1, np.int64)
+    for b in prange(band_start.shape[0] - 1):
+        found[b] = _list_band(b, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris,
+                              opaque_depth, (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr),
+                              _list_triangle)
     return found.sum()
+
+
+@njit(cache=True, parallel=True)
+def list_bands_f32(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque_depth,
+                   write, cursor, frag_depth, frag_face, frag_attr):
+    """list_bands with the attributes carried in float32 (stepping = "incremental-float32")."""
+    found = np.zeros(band_start.shape[0] - 1, np.int64)
+    for b in prange(band_start.shape[0] - 1):
+        found[b] = _list_band(b, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris,
+                              opaque_depth, (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr,
+                                             np.empty(attrs.shape[1] + A), np.empty(attrs.shape[1] + A)),
+                              _list_triangle_f32)
+    return found.sum()
+
+
+STEPPING = {"incremental": False, "anchored": True, "incremental-float32": False}   # way -> anchored
+
+
+def list_kernel(stepping: str):
+    """The list kernel of a way of stepping, and its `anchored` argument."""
+    return (list_bands_f32 if stepping == "incremental-float32" else list_bands), STEPPING[stepping]
 
 
 def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=True,
               offset_factor=0.0, depth=None, attr_buf=None, id_buf=None, clear=False, clear_attrs=0.0,
-              image_rows=False, planar=False):
+              image_rows=False, planar=False, stepping="incremental"):
     """Fill triangles into depth, attribute and id buffers.
 
     xs, ys: (V,) int64 snapped window coordinates (raster/edges.py: snap);
@@ -366,9 +528,12 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     (height, width, K), a pixel's channels side by side; with `planar` it is
     (height, K, width), a row's values of each channel side by side (row
     planes, which Phong's pixel loop reads as vectors), and is never cleared
-    (clear_attrs=None).
+    (clear_attrs=None). stepping: how values are carried down the edges and
+    across the spans, one of STEPPING ([render] stepping; the module's essay).
     Returns (depth, attr_buf, id_buf, fragments).
     """
+    if stepping not in STEPPING:
+        raise ValueError(f"stepping must be one of {', '.join(STEPPING)}, got {stepping!r}")
     attrs = as_attributes(attrs, len(xs))
     k_attr = attrs.shape[1]
     attr_clear = np.zeros(0, np.float32)
@@ -386,7 +551,12 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     band_start, band_tris = bin_triangles(ys, tris, height)
-    fragments = raster_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32), float(offset_factor), bool(perspective),
-                             bool(image_rows), bool(planar), band_start, band_tris, clear_depth, clear_ids, attr_clear,
-                             depth, attr_buf, id_buf, lanes(len(band_start) - 1))
+    args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
+            float(offset_factor), bool(perspective), bool(image_rows), bool(planar))
+    buffers = (band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf,
+               lanes(len(band_start) - 1))
+    if stepping == "incremental-float32" and k_attr:
+        fragments = raster_bands_f32(*args, *buffers)
+    else:   # without attributes the float32 way is the default one: depth and 1/w are float64 in both
+        fragments = raster_bands(*args, STEPPING[stepping], *buffers)
     return depth, attr_buf, id_buf, int(fragments)

@@ -17,10 +17,24 @@ a branch in the span loop, and unlike a closure or a factory it keeps
 the kernels in the disk cache. Where values are anchored is the walk's
 decision; a writer only steps from the values it is handed.
 
+Stepping across the span: c(x + 1) = c(x) + dc/dx, carried in blocks of
+BLOCK = 8 lanes. The walk hands a writer one block at a time, with the
+channels at its first pixel: within it lane k's value is c + k dc/dx,
+and the walk then steps c += 8 dc/dx (exact to one rounding: 8 dc/dx is
+exact) for the next block. The anchored way hands over the whole span as
+one block: the closed form c(x_first) + k dc/dx of every pixel. So the
+writers' loops are the same for both ways, each one flat loop that LLVM
+makes vector code of. The `_f32` writers are the textbook's stepper
+(stepping = "incremental-float32"), handed whole spans: the attributes
+carried in float32, c(x + 1) = f32(c(x) + f32(dc/dx)), one pixel at a
+time, and depth and 1/w in float64 blocks of 8 as in the default way.
+
 Writers:
-    depth_span  the depth test LESS, writing depth, id and attributes (rasterize)
-    list_span   the fragments in front of an opaque depth, counted or recorded
-                in per-pixel lists (transparency: effects/blend.py)
+    depth_span      the depth test LESS, writing depth, id and attributes (rasterize)
+    depth_span_f32  the same, attributes carried in float32
+    list_span       the fragments in front of an opaque depth, counted or recorded
+                    in per-pixel lists (transparency: effects/blend.py)
+    list_span_f32   the same, attributes carried in float32
 
 Channel layout of `row`, `gx`, `lo` and `hi`: depth at Z, 1/w at IW, then
 the attributes from A on.
@@ -32,6 +46,7 @@ import numpy as np
 from numba import njit
 
 Z, IW, A = 0, 1, 2   # the channel layout: depth, 1/w, attributes...
+BLOCK = 8            # lanes per block: fixed, not the host's vector width, so bits never depend on the machine
 
 
 @njit(cache=True, inline="always")
@@ -186,4 +201,100 @@ def list_span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, per
         for c in range(k_attr):
             value = (row[A + c] + k * gx[A + c]) * scale
             frag_attr[i, c] = min(max(value, lo[A + c]), hi[A + c])
+    return found
+
+
+@njit(cache=True, inline="always")
+def _f32(value):
+    """A value rounded to float32 and held in float64: float64 arithmetic on such values, rounded to
+    float32 after each operation, is float32 arithmetic exactly (53 >= 2 * 24 + 2 bits)."""
+    return np.float64(np.float32(value))
+
+
+@njit(cache=True, inline="always")
+def settle_f32(row, n):
+    """The attributes of a carried row as float32 values (the textbook's stepper); depth, 1/w stay."""
+    for c in range(A, n):
+        row[c] = _f32(row[c])
+
+
+@njit(cache=True, inline="always")
+def settle_f64(row, n):
+    """Float64 rows are carried as they are."""
+
+
+@njit(cache=True, inline="always")
+def _f32_start(row, gx, base, step, n):
+    """base: the span's float32 attribute accumulators; step: their float32 steps."""
+    for c in range(A, n):
+        base[c] = _f32(row[c])
+        step[c] = _f32(gx[c])
+
+
+@njit(cache=True, inline="always")
+def depth_span_f32(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+    """depth_span with the attributes carried in float32, one pixel at a time; target as depth_span's,
+    plus two scratch rows: the float32 accumulators and their steps."""
+    planar, depth, attr_buf, id_buf, base, step = target
+    k_attr = attr_buf.shape[1] if planar else attr_buf.shape[2]
+    n = k_attr + A
+    _f32_start(row, gx, base, step, n)
+    z0, dz, w0, dw = row[Z], gx[Z], row[IW], gx[IW]
+    written = 0
+    row_y = np.uint64(y)
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        at = np.uint64(x)
+        j = k % BLOCK                  # depth and 1/w in blocks, as the default way
+        if j == 0 and k > 0:
+            z0, w0 = z0 + BLOCK * dz, w0 + BLOCK * dw
+        z = np.float32(min(max(z0 + j * dz, lo[Z]), hi[Z]) + z_offset)
+        if z < depth[row_y, at]:
+            depth[row_y, at] = z
+            id_buf[row_y, at] = tri_id
+            scale = 1.0 / min(max(w0 + j * dw, lo[IW]), hi[IW]) if perspective else 1.0
+            for c in range(k_attr):
+                value = min(max(base[A + c] * scale, lo[A + c]), hi[A + c])
+                if planar:
+                    attr_buf[row_y, np.uint64(c), at] = value
+                else:
+                    attr_buf[row_y, at, np.uint64(c)] = value
+            written += 1
+        for c in range(A, n):
+            base[c] = _f32(base[c] + step[c])
+    return written
+
+
+@njit(cache=True, inline="always")
+def list_span_f32(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+    """list_span with the attributes carried in float32, one pixel at a time; target as list_span's,
+    plus two scratch rows: the float32 accumulators and their steps."""
+    write, opaque_depth, cursor, frag_depth, frag_face, frag_attr, base, step = target
+    width = opaque_depth.shape[1]
+    k_attr = frag_attr.shape[1]
+    n = k_attr + A
+    _f32_start(row, gx, base, step, n)
+    z0, dz, w0, dw = row[Z], gx[Z], row[IW], gx[IW]
+    found = 0
+    for x in range(x_begin, x_end):
+        k = x - x_first
+        j = k % BLOCK
+        if j == 0 and k > 0:
+            z0, w0 = z0 + BLOCK * dz, w0 + BLOCK * dw
+        z = np.float32(min(max(z0 + j * dz, lo[Z]), hi[Z]))
+        if z < opaque_depth[y, x]:
+            found += 1
+            pixel = y * width + x
+            if not write:
+                cursor[pixel] += 1
+            else:
+                i = cursor[pixel]
+                cursor[pixel] = i + 1
+                frag_depth[i] = z
+                frag_face[i] = tri_id
+                scale = 1.0 / min(max(w0 + j * dw, lo[IW]), hi[IW]) if perspective else 1.0
+                for c in range(k_attr):
+                    frag_attr[i, c] = min(max(base[A + c] * scale, lo[A + c]), hi[A + c])
+        for c in range(A, n):
+            base[c] = _f32(base[c] + step[c])
     return found
