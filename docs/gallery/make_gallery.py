@@ -2,7 +2,8 @@
 
     python docs/gallery/make_gallery.py        (or: make gallery)
 
-Writes docs/gallery/<scene>_<mode>.png at a third of each scene's size and
+Writes docs/gallery/<scene>_<mode>.png at a third of each scene's size (a scene
+narrower than 300 px at its own) and
 prints the Markdown table the README carries.
 """
 
@@ -23,7 +24,8 @@ def main() -> int:
     rows = ["| scene | " + " | ".join(SHADING_MODES) + " |", "|---" * (len(SHADING_MODES) + 1) + "|"]
     for path in sorted((ROOT / "scenes").glob("*.toml")):
         scene = scanshade.load_scene(path)
-        size = (max(1, scene.render.width // 3), max(1, scene.render.height // 3))
+        shrink = 3 if scene.render.width >= 300 else 1     # a small scene is shown at its own size
+        size = (max(1, scene.render.width // shrink), max(1, scene.render.height // shrink))
         cells = []
         for mode in SHADING_MODES:
             name = f"{path.stem}_{mode}.png"
