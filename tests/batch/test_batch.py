@@ -88,3 +88,15 @@ def test_workers_share_the_cores_and_know_it_before_numba_loads():
     with ProcessPoolExecutor(1, mp_context=get_context("spawn"), initializer=_start_worker,
                              initargs=(1,)) as pool:
         assert pool.submit(os.getenv, "NUMBA_NUM_THREADS").result() == "1"
+
+
+def test_stepping_is_an_override_of_the_batch_and_part_of_what_is_up_to_date(tmp_path, cli):
+    good, _, _ = scenes(tmp_path)
+    out = tmp_path / "out"
+    assert cli("batch", good[0], "-o", out, "--jobs", "1").exit_code == 0
+    again = cli("batch", good[0], "-o", out, "--jobs", "1", "--stepping", "incremental-float32")
+    assert again.exit_code == 0 and "1 done, 0 skipped" in again.stdout     # another way: drawn again
+    expected = to_uint8(scanshade.render(scanshade.load_scene(good[0]), stepping="incremental-float32"))
+    assert np.array_equal(read_png(out / "gold.png"), expected)
+    same = cli("batch", good[0], "-o", out, "--jobs", "1", "--stepping", "incremental-float32")
+    assert "0 done, 1 skipped" in same.stdout

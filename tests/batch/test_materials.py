@@ -114,3 +114,12 @@ def test_a_bad_user_material_stops_before_rendering(tmp_path, cli, text, says):
     assert result.exit_code == 2
     assert result.stderr.startswith("scanshade: error: ") and says in result.stderr
     assert not out.exists()
+
+
+def test_the_options_reach_every_materials_scene(tmp_path):
+    from scanshade.batch.materials import material_jobs
+
+    jobs = material_jobs(tmp_path, size=(32, 32), shading="flat", specular="phong", stepping="anchored")
+    assert len(jobs) >= 10
+    assert {(j.scene.render.stepping, j.scene.render.shading, j.scene.render.specular, j.scene.render.width)
+            for j in jobs} == {("anchored", "flat", "phong", 32)}

@@ -175,3 +175,19 @@ def test_the_lecture_figures_are_sweeps():
     rows = [[p.scene.objects[0].material for p in specular.points[r * 5:(r + 1) * 5]] for r in range(4)]
     assert [m.shininess for m in rows[0]] == [1.0, 8.0, 32.0, 64.0, 128.0]
     assert [row[0].specular[0] for row in rows] == [0.1, 0.4, 0.7, 1.0]
+
+
+def test_the_overrides_of_a_sweep_are_each_jobs(tmp_path):
+    from scanshade.batch.jobs import overrides
+    from scanshade.batch.sweep import sweep_jobs
+
+    base = tmp_path / "base.toml"
+    base.write_text(TINY_SCENE.format(material="gold", x=0.0), encoding="utf-8")
+    sweep_file = tmp_path / "s.toml"
+    sweep_file.write_text('[base]\nscene = "base.toml"\n[sweep]\n"object.0.material.shininess" = [1, 8]\n',
+                          encoding="utf-8")
+    keys = overrides(stepping="incremental-float32", size=(16, 12), shading=None)
+    jobs = sweep_jobs(load_sweep(sweep_file), tmp_path / "out", keys)
+    assert keys == (("size", (16, 12)), ("stepping", "incremental-float32"))
+    assert [j.overrides for j in jobs] == [keys, keys]
+    assert jobs[0].digest != sweep_jobs(load_sweep(sweep_file), tmp_path / "out")[0].digest
