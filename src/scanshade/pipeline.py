@@ -23,7 +23,6 @@ from scanshade.plain import draw_filled, draw_lines_mode
 from scanshade.raster import framebuffer
 from scanshade.shading import plan
 
-LIT_MODES = ("flat", "gouraud", "phong")
 LINE_MODES = ("wireframe", "hidden-line")
 
 

@@ -62,13 +62,17 @@ def exact_interpolation(fixed, values, width: int, height: int) -> np.ndarray:
     return weights @ values
 
 
-def _draw(fixed, values, width, rows, stepping, dtype):
-    attr_buf = np.zeros((rows, width, values.shape[1]), dtype)
+def _draw(fixed, values, width, rows, stepping, attr_buf):
+    """The frame drawn into attr_buf (cleared first); returns (attr_buf, ids)."""
     n = len(fixed)
     _, attr_buf, ids, _ = rasterize(fixed[:, 0].copy(), fixed[:, 1].copy(), np.full(n, 0.5), np.ones(n), values,
                                     np.array([[0, 1, 2]]), np.zeros(1, np.int32), width=width, height=rows,
-                                    perspective=False, attr_buf=attr_buf, stepping=stepping)
+                                    perspective=False, attr_buf=attr_buf, clear=True, stepping=stepping)
     return attr_buf, ids
+
+
+def _buffer(width, rows, dtype):
+    return np.zeros((rows, width, len(_LEFT)), dtype)
 
 
 def _quantized(values):
@@ -79,11 +83,12 @@ def measure(width: int, stepping: str, rows: int = ROWS) -> dict:
     """One way at one width: errors (float64 buffer) and 8-bit differences against exact interpolation."""
     fixed, values = _triangle(width, rows)
     exact = exact_interpolation(fixed, values, width, rows)
-    drawn, ids = _draw(fixed, values, width, rows, stepping, np.float64)
+    drawn, ids = _draw(fixed, values, width, rows, stepping, _buffer(width, rows, np.float64))
     assert (ids >= 0).all()   # every pixel is covered
     scale = float(np.abs(values).max())
     error = np.abs(drawn - exact) / scale
-    eight_bit = _quantized(_draw(fixed, values, width, rows, stepping, np.float32)[0]) != _quantized(exact)
+    frame, _ = _draw(fixed, values, width, rows, stepping, _buffer(width, rows, np.float32))
+    eight_bit = _quantized(frame) != _quantized(exact)
     return {"width": width, "stepping": stepping,
             "max_error": float(error.max()), "rms_error": float(np.sqrt((error ** 2).mean())),
             "far_end_error": float(error[:, -1].max()),
@@ -95,16 +100,9 @@ def _time_round(width, ways, rows, buffers):
     fixed, values = _triangle(width, rows)
     for way in ways:
         t0 = time.perf_counter()
-        _draw_into(fixed, values, width, rows, way, buffers[width])
+        _draw(fixed, values, width, rows, way, buffers[width])
         out[way] = time.perf_counter() - t0
     return out
-
-
-def _draw_into(fixed, values, width, rows, stepping, attr_buf):
-    n = len(fixed)
-    rasterize(fixed[:, 0].copy(), fixed[:, 1].copy(), np.full(n, 0.5), np.ones(n), values,
-              np.array([[0, 1, 2]]), np.zeros(1, np.int32), width=width, height=rows, perspective=False,
-              attr_buf=attr_buf, clear=True, stepping=stepping)
 
 
 def run_stepping(widths=WIDTHS, ways=STEPPING_WAYS, rows: int = ROWS, repeat: int = 20, on_step=None) -> dict:
@@ -115,7 +113,7 @@ def run_stepping(widths=WIDTHS, ways=STEPPING_WAYS, rows: int = ROWS, repeat: in
         for way in ways:
             step(f"{way} {width} px")
             results[(way, width)] = measure(width, way, rows)
-    buffers = {w: np.zeros((rows, w, len(_LEFT)), np.float32) for w in widths}
+    buffers = {w: _buffer(w, rows, np.float32) for w in widths}
     for width in widths:                       # first calls: compile or cache load, not timed
         _time_round(width, ways, rows, buffers)
     samples = {key: [] for key in results}
