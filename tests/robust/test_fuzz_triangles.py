@@ -113,4 +113,4 @@ def test_in_the_bounds_checked_pass_the_rasterizers_own_kernel_checks():
     chan = np.zeros(2)
     target = (False, depth, np.zeros((4, 4, 0), np.float32), np.full((4, 4), -1, np.int32))
     with pytest.raises(IndexError):
-        depth_span(7, 0, 0, 2, chan, chan, 0.0, np.zeros(2), np.ones(2), np.int32(0), False, target)
+        depth_span(7, 0, 0, 2, 8, chan, chan, 0.0, np.zeros(2), np.ones(2), np.int32(0), False, target)

@@ -88,10 +88,14 @@ bit-identical for any number of threads. Binning itself runs in chunks of
 a fixed number of triangles, each chunk's entries placed after those of
 every earlier chunk, so the lists do not depend on the threads either.
 
-Speed: every helper and the span writer are inlined into raster_bands'
-band loop. A call that passes an array counts references to it
-atomically, and with two threads drawing into one frame that count is
-contended for at every triangle and span.
+Speed and compile time: a band is drawn by one call (_draw_band,
+_list_band), into which the walk, every helper and the span writer are
+inlined. A call that passes an array counts references to it atomically,
+and with two threads drawing into one frame that count would be
+contended for at every triangle and span: once a band it costs nothing.
+Kept out of the parallel loop, the walk is compiled by Numba's plain
+pipeline; inlined into it, Numba's parallel passes went over the whole
+walk, and raster_bands took twice as long to compile (36 against 20 CPU s).
 A triangle's channels and gradients are set up at its first pixel, not
 when its rows are found: most triangles of a dense mesh cover no pixel
 center at all, and their walk is only the exact integer edge steps.
@@ -257,8 +261,8 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
     triangle's first row with pixels on screen in this band and after a
     row without; a span clipped on the left starts from an anchor at
     x_begin of its own, while the row's value at ql goes on down the edge.
-    With `blocks` the span is handed over in blocks of BLOCK pixels, the
-    values stepped c += BLOCK dc/dx between them; else whole. Window row
+    With `blocks` the writer steps the span in blocks of BLOCK pixels,
+    c += BLOCK dc/dx between them; else in one block, the closed form. Window row
     y goes to buffer row y, or height - 1 - y with `flip` (image order,
     row 0 at the top).
     """
@@ -320,14 +324,10 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
                         victim = 1 - k
                     for c in range(n_chan):
                         row[c] += steps[k, c]
-                for which in range(2):   # the anchors this row needs: the row's at ql, the span's at x_begin
-                    if which == 0 and (anchored or not carried):
-                        qx, out = ql, row
-                    elif which == 1 and clipped:
-                        qx, out = x_begin, base
-                    else:
-                        continue
-                    _anchor(xs, ys, v0, v1, v2, det, qx, y, vals, out)
+                if anchored or not carried:   # the anchors this row needs: the row's at ql, the span's at x_begin
+                    _anchor(xs, ys, v0, v1, v2, det, ql, y, vals, row)
+                if clipped:
+                    _anchor(xs, ys, v0, v1, v2, det, x_begin, y, vals, base)
                 settle(row, n_chan)   # the row as the way carries it (a float32 writer rounds its own start)
                 first = x_begin if clipped else ql
                 if not clipped:
@@ -335,15 +335,8 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
                         base[c] = row[c]
                 length = BLOCK if blocks else x_end - first
                 yb = height - 1 - y if flip else y
-                xb = first
-                while xb < x_end:   # one call: the writer is inlined, and a second call site would copy it
-                    xe = min(xb + length, x_end)
-                    written += span(yb, xb, max(xb, x_begin), xe, base, gx, z_offset, lo, hi, ids[t],
-                                    perspective, target)
-                    if xe < x_end:
-                        for c in range(n_chan):
-                            base[c] += length * gx[c]
-                    xb = xe
+                written += span(yb, first, x_begin, x_end, length, base, gx, z_offset, lo, hi, ids[t], perspective,
+                                target)
                 carried = True
                 ql_last = ql
             else:
@@ -381,6 +374,20 @@ def _scratch(n_chan):
             np.empty(n_chan), np.empty((2, n_chan)), np.empty(n_chan))
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _draw_band(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, anchored, scratch,
+               target):
+    """The triangles `band` drawn into rows [y0, y1) with the depth-tested writer: a function of its own,
+    called once a band (the essay's compile time)."""
+    depth = target[1]
+    height, width = depth.shape[0], depth.shape[1]
+    written = 0
+    for t in band:
+        written += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height,
+                         width, anchored, not anchored, scratch, depth_span, settle_f64, target)
+    return written
+
+
 @njit(cache=True, parallel=True)
 def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar, anchored,
                  band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, n_lanes):
@@ -403,11 +410,22 @@ def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, 
         while b < written.shape[0]:
             y0, y1 = b * BAND, min((b + 1) * BAND, height)
             _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
-            for j in range(band_start[b], band_start[b + 1]):
-                written[b] += _walk(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
-                                    flip, height, width, anchored, not anchored, scratch, depth_span, settle_f64, target)
+            written[b] = _draw_band(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris,
+                                    ids, offset_factor, perspective, flip, anchored, scratch, target)
             b = take(bands)
     return written.sum()
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _draw_band_f32(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, scratch, target):
+    """_draw_band with the attributes carried in float32."""
+    depth = target[1]
+    height, width = depth.shape[0], depth.shape[1]
+    written = 0
+    for t in band:
+        written += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height,
+                         width, False, False, scratch, depth_span_f32, settle_f32, target)
+    return written
 
 
 @njit(cache=True, parallel=True)
@@ -420,8 +438,6 @@ def raster_bands_f32(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspecti
     attr_flat = attr_buf.reshape(attr_buf.size)
     bands = task_counter()
     height, width = depth.shape[0], depth.shape[1]
-    # The lane loop of raster_bands written out again: as an inlined function of their own, Numba's
-    # inliner copied the whole walk a second time for both kernels (7 s more to compile).
     for _ in prange(n_lanes):
         scratch = _scratch(attrs.shape[1] + A)
         target = (planar, depth, attr_buf, id_buf, np.empty(attrs.shape[1] + A), np.empty(attrs.shape[1] + A))
@@ -429,45 +445,34 @@ def raster_bands_f32(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspecti
         while b < written.shape[0]:
             y0, y1 = b * BAND, min((b + 1) * BAND, height)
             _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
-            for j in range(band_start[b], band_start[b + 1]):
-                written[b] += _walk(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective,
-                                    flip, height, width, False, False, scratch, depth_span_f32, settle_f32, target)
+            written[b] = _draw_band_f32(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs,
+                                        tris, ids, offset_factor, perspective, flip, scratch, target)
             b = take(bands)
     return written.sum()
 
 
-@njit(cache=True)
-def _list_triangle(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, height, width,
-                   scratch, target):
-    """The walk with the list writer, window rows, no offset: a function of its own, not inlined.
-
-    Inlined into list_bands' parallel loop it would take that kernel twice
-    as long to compile; lists are drawn only for transparent surfaces, so
-    a call per triangle costs little.
-    """
-    return _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
-                 anchored, not anchored, scratch, list_span, settle_f64, target)
-
-
-@njit(cache=True)
-def _list_triangle_f32(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, height,
-                       width, scratch, target):
-    """_list_triangle with the attributes carried in float32."""
-    return _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
-                 False, False, scratch, list_span_f32, settle_f32, target)
-
-
-@njit(cache=True, inline="always")
-def _list_band(b, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque_depth,
-               target, triangle):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _list_band(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, scratch, target):
+    """The triangles `band` listed in rows [y0, y1) (window rows, no offset): as _draw_band, a function
+    of its own, called once a band."""
+    opaque_depth = target[1]
     height, width = opaque_depth.shape[0], opaque_depth.shape[1]
-    scratch = _scratch(attrs.shape[1] + A)
-    y0 = b * BAND
-    y1 = min(y0 + BAND, height)
     found = 0
-    for j in range(band_start[b], band_start[b + 1]):
-        found += triangle(band_tris[j], y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored,
-                          height, width, scratch, target)
+    for t in band:
+        found += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
+                       anchored, not anchored, scratch, list_span, settle_f64, target)
+    return found
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _list_band_f32(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, scratch, target):
+    """_list_band with the attributes carried in float32."""
+    opaque_depth = target[1]
+    height, width = opaque_depth.shape[0], opaque_depth.shape[1]
+    found = 0
+    for t in band:
+        found += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
+                       False, False, scratch, list_span_f32, settle_f32, target)
     return found
 
 
@@ -482,10 +487,11 @@ def list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_st
     are written by one thread alone, in submission order.
     """
     found = np.zeros(band_start.shape[0] - 1, np.int64)
+    height = opaque_depth.shape[0]
     for b in prange(band_start.shape[0] - 1):
-        found[b] = _list_band(b, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris,
-                              opaque_depth, (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr),
-                              _list_triangle)
+        found[b] = _list_band(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height),
+                              xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, _scratch(attrs.shape[1] + A),
+                              (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr))
     return found.sum()
 
 
@@ -494,11 +500,13 @@ def list_bands_f32(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, ban
                    write, cursor, frag_depth, frag_face, frag_attr):
     """list_bands with the attributes carried in float32 (stepping = "incremental-float32")."""
     found = np.zeros(band_start.shape[0] - 1, np.int64)
+    height = opaque_depth.shape[0]
     for b in prange(band_start.shape[0] - 1):
-        found[b] = _list_band(b, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris,
-                              opaque_depth, (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr,
-                                             np.empty(attrs.shape[1] + A), np.empty(attrs.shape[1] + A)),
-                              _list_triangle_f32)
+        target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr, np.empty(attrs.shape[1] + A),
+                  np.empty(attrs.shape[1] + A))
+        found[b] = _list_band_f32(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height),
+                                  xs, ys, zs, iws, attrs, tris, ids, perspective, _scratch(attrs.shape[1] + A),
+                                  target)
     return found.sum()
 
 

@@ -4,10 +4,11 @@ The walk finds a triangle's rows and, on each, its pixels [x_begin, x_end)
 and the channels at the span's first pixel x_first; a span writer is the
 per-pixel loop over them. Every writer takes the same arguments,
 
-    span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target)
+    span(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, perspective, target)
 
-with `row` the channels at pixel x_first of buffer row y, gx their step
-per pixel, lo and hi their ranges, and `target` a tuple of what this
+with `row` the channels at pixel x_first of buffer row y (a scratch row
+the writer may step in place), gx their step per pixel, `length` the
+pixels of a block, lo and hi their ranges, and `target` a tuple of what this
 writer alone needs (its buffers and switches), and returns the number of
 fragments it wrote or found. The walk takes the writer as an argument,
 which Numba compiles for the very function passed: one walk, compiled
@@ -18,13 +19,12 @@ the kernels in the disk cache. Where values are anchored is the walk's
 decision; a writer only steps from the values it is handed.
 
 Stepping across the span: c(x + 1) = c(x) + dc/dx, carried in blocks of
-BLOCK = 8 lanes. The walk hands a writer one block at a time, with the
-channels at its first pixel: within it lane k's value is c + k dc/dx,
-and the walk then steps c += 8 dc/dx (exact to one rounding: 8 dc/dx is
-exact) for the next block. The anchored way hands over the whole span as
-one block: the closed form c(x_first) + k dc/dx of every pixel. So the
-writers' loops are the same for both ways, each one flat loop that LLVM
-makes vector code of. The `_f32` writers are the textbook's stepper
+length = BLOCK = 8 lanes. Within a block lane k's value is c + k dc/dx;
+then c += 8 dc/dx (exact to one rounding: 8 dc/dx is exact) for the next
+block, in registers that stay live across the blocks. The anchored way
+asks for one block as long as the span: the closed form c(x_first) +
+k dc/dx of every pixel. So the writers' loops are the same for both ways,
+a block's lanes one flat loop that LLVM makes vector code of. The `_f32` writers are the textbook's stepper
 (stepping = "incremental-float32"), handed whole spans: the attributes
 carried in float32, c(x + 1) = f32(c(x) + f32(dc/dx)), one pixel at a
 time, and depth and 1/w in float64 blocks of 8 as in the default way.
@@ -50,7 +50,7 @@ BLOCK = 8            # lanes per block: fixed, not the host's vector width, so b
 
 
 @njit(cache=True, inline="always")
-def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo, hi, tri_id,
+def _span(y, x_first, x_begin, x_end, length, row, gx, z_offset, perspective, planar, lo, hi, tri_id,
           depth, attr_buf, id_buf):
     """Pixels [x_begin, x_end) of buffer row y; `row` holds the channels at pixel x_first.
 
@@ -68,28 +68,41 @@ def _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar, lo
     # Unsigned indices: Numba wraps a negative signed index (Python's a[-1]) with a compare
     # and a select on every access; x and y here are never negative.
     row_y = np.uint64(y)
-    for x in range(x_begin, x_end):
-        k = x - x_first
-        at = np.uint64(x)
-        z = np.float32(min(max(row[Z] + k * gx[Z], lo[Z]), hi[Z]) + z_offset)
-        if z < depth[row_y, at]:
-            depth[row_y, at] = z
-            id_buf[row_y, at] = tri_id
-            scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
-            for c in range(k_attr):
-                value = (row[A + c] + k * gx[A + c]) * scale
-                value = min(max(value, lo[A + c]), hi[A + c])
-                if planar:
-                    attr_buf[row_y, np.uint64(c), at] = value
-                else:
-                    attr_buf[row_y, at, np.uint64(c)] = value
-            written += 1
+    xb = x_first
+    while xb < x_end:
+        xe = min(xb + length, x_end)
+        for x in range(max(xb, x_begin), xe):
+            k = x - xb
+            at = np.uint64(x)
+            z = np.float32(min(max(row[Z] + k * gx[Z], lo[Z]), hi[Z]) + z_offset)
+            if z < depth[row_y, at]:
+                depth[row_y, at] = z
+                id_buf[row_y, at] = tri_id
+                scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
+                for c in range(k_attr):
+                    value = (row[A + c] + k * gx[A + c]) * scale
+                    value = min(max(value, lo[A + c]), hi[A + c])
+                    if planar:
+                        attr_buf[row_y, np.uint64(c), at] = value
+                    else:
+                        attr_buf[row_y, at, np.uint64(c)] = value
+                written += 1
+        _next_block(row, gx, length, k_attr + A)
+        xb = xe
     return written
 
 
 @njit(cache=True, inline="always")
-def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
-    """_span for three attributes in perspective (a Gouraud color), every constant held in a register."""
+def _next_block(row, gx, length, n):
+    """c += length dc/dx: the next block's first values."""
+    for c in range(n):
+        row[c] += length * gx[c]
+
+
+@njit(cache=True, inline="always")
+def _span3(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
+    """_span for three attributes in perspective (a Gouraud color), every constant held in a register;
+    its blocks as _span6's."""
     z0, dz, zlo, zhi = row[Z], gx[Z], lo[Z], hi[Z]
     w0, dw, wlo, whi = row[IW], gx[IW], lo[IW], hi[IW]
     a0, a1, a2 = row[A], row[A + 1], row[A + 2]
@@ -98,8 +111,24 @@ def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth,
     hi0, hi1, hi2 = hi[A], hi[A + 1], hi[A + 2]
     written = 0
     row_y = np.uint64(y)    # unsigned indices, as in _span
-    for x in range(x_begin, x_end):
-        k = x - x_first
+    xb = x_first
+    while length == BLOCK and x_begin <= xb and xb + BLOCK <= x_end:   # whole blocks, a loop of a constant count
+        for k in range(BLOCK):
+            at = np.uint64(xb + k)
+            z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
+            if z < depth[row_y, at]:
+                depth[row_y, at] = z
+                id_buf[row_y, at] = tri_id
+                scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
+                attr_buf[row_y, at, np.uint64(0)] = min(max((a0 + k * d0) * scale, lo0), hi0)
+                attr_buf[row_y, at, np.uint64(1)] = min(max((a1 + k * d1) * scale, lo1), hi1)
+                attr_buf[row_y, at, np.uint64(2)] = min(max((a2 + k * d2) * scale, lo2), hi2)
+                written += 1
+        z0, w0 = z0 + BLOCK * dz, w0 + BLOCK * dw
+        a0, a1, a2 = a0 + BLOCK * d0, a1 + BLOCK * d1, a2 + BLOCK * d2
+        xb += BLOCK
+    for x in range(max(xb, x_begin), x_end):   # the last block, or the anchored way's whole span
+        k = x - xb
         at = np.uint64(x)
         z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
         if z < depth[row_y, at]:
@@ -114,7 +143,7 @@ def _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth,
 
 
 @njit(cache=True, inline="always")
-def _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
+def _span6(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf):
     """_span for Phong's six attributes (normal, eye position) in perspective and in row planes,
     every constant held in a register.
 
@@ -124,6 +153,13 @@ def _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth,
     test as a store mask: the teapot's Phong rasterizer at 1920x1080 took
     9.3 against 11.3 ms on one thread (benchmarks/README.md). The same
     operations in the same order as _span, so the values are bit-identical.
+
+    Whole blocks are a loop of the constant count BLOCK, which LLVM unrolls
+    into vector code; the last block (and the anchored way's whole span)
+    is a loop of its own. The pixel's code is written out in both: a loop
+    of a variable count inside the loop over blocks took the 200k-triangle
+    sphere's Phong rasterizer 1.3 to 1.5 times as long, in either way of
+    stepping, and so did the pixel as an inlined helper taking tuples.
     """
     z0, dz, zlo, zhi = row[Z], gx[Z], lo[Z], hi[Z]
     w0, dw, wlo, whi = row[IW], gx[IW], lo[IW], hi[IW]
@@ -133,8 +169,28 @@ def _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth,
     hi0, hi1, hi2, hi3, hi4, hi5 = hi[A], hi[A + 1], hi[A + 2], hi[A + 3], hi[A + 4], hi[A + 5]
     written = 0
     row_y = np.uint64(y)    # unsigned indices, as in _span
-    for x in range(x_begin, x_end):
-        k = x - x_first
+    xb = x_first
+    while length == BLOCK and x_begin <= xb and xb + BLOCK <= x_end:   # whole blocks, a loop of a constant count
+        for k in range(BLOCK):
+            at = np.uint64(xb + k)
+            z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
+            if z < depth[row_y, at]:
+                depth[row_y, at] = z
+                id_buf[row_y, at] = tri_id
+                scale = 1.0 / min(max(w0 + k * dw, wlo), whi)
+                attr_buf[row_y, np.uint64(0), at] = min(max((a0 + k * d0) * scale, lo0), hi0)
+                attr_buf[row_y, np.uint64(1), at] = min(max((a1 + k * d1) * scale, lo1), hi1)
+                attr_buf[row_y, np.uint64(2), at] = min(max((a2 + k * d2) * scale, lo2), hi2)
+                attr_buf[row_y, np.uint64(3), at] = min(max((a3 + k * d3) * scale, lo3), hi3)
+                attr_buf[row_y, np.uint64(4), at] = min(max((a4 + k * d4) * scale, lo4), hi4)
+                attr_buf[row_y, np.uint64(5), at] = min(max((a5 + k * d5) * scale, lo5), hi5)
+                written += 1
+        z0, w0 = z0 + BLOCK * dz, w0 + BLOCK * dw
+        a0, a1, a2 = a0 + BLOCK * d0, a1 + BLOCK * d1, a2 + BLOCK * d2
+        a3, a4, a5 = a3 + BLOCK * d3, a4 + BLOCK * d4, a5 + BLOCK * d5
+        xb += BLOCK
+    for x in range(max(xb, x_begin), x_end):   # the last block, or the anchored way's whole span
+        k = x - xb
         at = np.uint64(x)
         z = np.float32(min(max(z0 + k * dz, zlo), zhi) + z_offset)
         if z < depth[row_y, at]:
@@ -152,7 +208,7 @@ def _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth,
 
 
 @njit(cache=True, inline="always")
-def depth_span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+def depth_span(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, perspective, target):
     """The depth-tested span writer; target = (planar, depth, attr_buf, id_buf).
 
     Gouraud's three channels and Phong's six in planes, the frames' common
@@ -161,15 +217,15 @@ def depth_span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, pe
     planar, depth, attr_buf, id_buf = target
     k_attr = attr_buf.shape[1] if planar else attr_buf.shape[2]
     if k_attr == 3 and perspective and not planar:
-        return _span3(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf)
+        return _span3(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf)
     if k_attr == 6 and perspective and planar:
-        return _span6(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf)
-    return _span(y, x_first, x_begin, x_end, row, gx, z_offset, perspective, planar,
+        return _span6(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, depth, attr_buf, id_buf)
+    return _span(y, x_first, x_begin, x_end, length, row, gx, z_offset, perspective, planar,
                  lo, hi, tri_id, depth, attr_buf, id_buf)
 
 
 @njit(cache=True, inline="always")
-def list_span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+def list_span(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, perspective, target):
     """The list writer; target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr).
 
     Keeps the fragments in front of opaque_depth (window rows), without
@@ -183,24 +239,29 @@ def list_span(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, per
     width = opaque_depth.shape[1]
     k_attr = frag_attr.shape[1]
     found = 0
-    for x in range(x_begin, x_end):
-        k = x - x_first
-        z = np.float32(min(max(row[Z] + k * gx[Z], lo[Z]), hi[Z]))
-        if not z < opaque_depth[y, x]:
-            continue
-        found += 1
-        pixel = y * width + x
-        if not write:
-            cursor[pixel] += 1
-            continue
-        i = cursor[pixel]
-        cursor[pixel] = i + 1
-        frag_depth[i] = z
-        frag_face[i] = tri_id
-        scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
-        for c in range(k_attr):
-            value = (row[A + c] + k * gx[A + c]) * scale
-            frag_attr[i, c] = min(max(value, lo[A + c]), hi[A + c])
+    xb = x_first
+    while xb < x_end:
+        xe = min(xb + length, x_end)
+        for x in range(max(xb, x_begin), xe):
+            k = x - xb
+            z = np.float32(min(max(row[Z] + k * gx[Z], lo[Z]), hi[Z]))
+            if not z < opaque_depth[y, x]:
+                continue
+            found += 1
+            pixel = y * width + x
+            if not write:
+                cursor[pixel] += 1
+                continue
+            i = cursor[pixel]
+            cursor[pixel] = i + 1
+            frag_depth[i] = z
+            frag_face[i] = tri_id
+            scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
+            for c in range(k_attr):
+                value = (row[A + c] + k * gx[A + c]) * scale
+                frag_attr[i, c] = min(max(value, lo[A + c]), hi[A + c])
+        _next_block(row, gx, length, k_attr + A)
+        xb = xe
     return found
 
 
@@ -232,7 +293,7 @@ def _f32_start(row, gx, base, step, n):
 
 
 @njit(cache=True, inline="always")
-def depth_span_f32(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+def depth_span_f32(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, perspective, target):
     """depth_span with the attributes carried in float32, one pixel at a time; target as depth_span's,
     plus two scratch rows: the float32 accumulators and their steps."""
     planar, depth, attr_buf, id_buf, base, step = target
@@ -266,7 +327,7 @@ def depth_span_f32(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id
 
 
 @njit(cache=True, inline="always")
-def list_span_f32(y, x_first, x_begin, x_end, row, gx, z_offset, lo, hi, tri_id, perspective, target):
+def list_span_f32(y, x_first, x_begin, x_end, length, row, gx, z_offset, lo, hi, tri_id, perspective, target):
     """list_span with the attributes carried in float32, one pixel at a time; target as list_span's,
     plus two scratch rows: the float32 accumulators and their steps."""
     write, opaque_depth, cursor, frag_depth, frag_face, frag_attr, base, step = target
