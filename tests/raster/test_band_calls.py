@@ -16,7 +16,7 @@ def _unpacking(pair, n):
 
 
 def _counts(function):
-    function(((np.ones(3)), np.ones(2)), 5)
+    function((np.ones(3), np.ones(2)), 5)
     ir = next(iter(function.inspect_llvm().values()))
     return ir.count("NRT_incref"), ir.count("NRT_decref")
 

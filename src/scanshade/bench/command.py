@@ -71,21 +71,33 @@ def _run_with_progress(scene, modes, tessellations, size, stepping, repeat):
                                                     stepping=stepping, repeat=repeat, on_step=on_step))
 
 
-def _stepping_study(repeat, json_path, plot_path):
+def _write_outputs(result, json_path, plot_path, plot):
+    """The result as JSON and as a plot, where asked for; a path that cannot be written fails in one line."""
     from scanshade.bench.run import to_json
+
+    try:
+        if json_path is not None:
+            json_path.write_text(to_json(result), encoding="utf-8")
+        if plot_path is not None:
+            plot(result, plot_path)
+    except OSError as error:
+        fail(f"cannot write: {error.strerror or error}")
+
+
+def _plot_tradeoff(result, path):
+    from scanshade.bench.plot import plot_tradeoff   # matplotlib only when a plot is asked for
+
+    plot_tradeoff(result, path)
+
+
+def _stepping_study(repeat, json_path, plot_path):
     from scanshade.bench.stepping import WIDTHS, plot_stepping, run_stepping, text_table
 
     rounds = max(repeat, 5)
     total = len(WIDTHS) * len(STEPPING_WAYS) + rounds
     study = _with_progress(total, lambda on_step: run_stepping(repeat=rounds, on_step=on_step))
     click.echo(text_table(study))
-    try:
-        if json_path is not None:
-            json_path.write_text(to_json(study), encoding="utf-8")
-        if plot_path is not None:
-            plot_stepping(study, plot_path)
-    except OSError as error:
-        fail(f"cannot write: {error.strerror or error}")
+    _write_outputs(study, json_path, plot_path, plot_stepping)
 
 
 @click.command()
@@ -146,14 +158,4 @@ def bench(scene, modes, tessellations, size, stepping, repeat, json_path, plot_p
     except ScanshadeError as error:
         fail(str(error))
     click.echo(text_table(result))
-    try:
-        if json_path is not None:
-            from scanshade.bench.run import to_json
-
-            json_path.write_text(to_json(result), encoding="utf-8")
-        if plot_path is not None:
-            from scanshade.bench.plot import plot_tradeoff
-
-            plot_tradeoff(result, plot_path)
-    except OSError as error:
-        fail(f"cannot write: {error.strerror or error}")
+    _write_outputs(result, json_path, plot_path, _plot_tradeoff)

@@ -248,7 +248,7 @@ _NO_STEP = -(1 << 62)   # no x advance has this value: an empty entry of the row
 
 @njit(cache=True, inline="always")
 def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height, width,
-          anchored, blocks, scratch, span, settle, target):
+          anchored, scratch, span, settle, target):
     """Triangle t's rows in [band_y0, band_y1), each row's pixels on screen handed to `span`.
 
     span is a writer of raster/spans.py, with its target; settle rounds a
@@ -261,8 +261,9 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
     triangle's first row with pixels on screen in this band and after a
     row without; a span clipped on the left starts from an anchor at
     x_begin of its own, while the row's value at ql goes on down the edge.
-    With `blocks` the writer steps the span in blocks of BLOCK pixels,
-    c += BLOCK dc/dx between them; else in one block, the closed form. Window row
+    The writer steps the span in blocks of BLOCK pixels, c += BLOCK dc/dx
+    between them, or with `anchored` in one block, the closed form (the
+    float32 writers carry their own steps). Window row
     y goes to buffer row y, or height - 1 - y with `flip` (image order,
     row 0 at the top).
     """
@@ -333,7 +334,7 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
                 if not clipped:
                     for c in range(n_chan):
                         base[c] = row[c]
-                length = BLOCK if blocks else x_end - first
+                length = x_end - first if anchored else BLOCK
                 yb = height - 1 - y if flip else y
                 written += span(yb, first, x_begin, x_end, length, base, gx, z_offset, lo, hi, ids[t], perspective,
                                 target)
@@ -384,7 +385,7 @@ def _draw_band(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, p
     written = 0
     for t in band:
         written += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height,
-                         width, anchored, not anchored, scratch, depth_span, settle_f64, target)
+                         width, anchored, scratch, depth_span, settle_f64, target)
     return written
 
 
@@ -424,7 +425,7 @@ def _draw_band_f32(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_facto
     written = 0
     for t in band:
         written += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, height,
-                         width, False, False, scratch, depth_span_f32, settle_f32, target)
+                         width, False, scratch, depth_span_f32, settle_f32, target)
     return written
 
 
@@ -460,7 +461,7 @@ def _list_band(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anc
     found = 0
     for t in band:
         found += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
-                       anchored, not anchored, scratch, list_span, settle_f64, target)
+                       anchored, scratch, list_span, settle_f64, target)
     return found
 
 
@@ -472,7 +473,7 @@ def _list_band_f32(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective,
     found = 0
     for t in band:
         found += _walk(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, 0.0, perspective, False, height, width,
-                       False, False, scratch, list_span_f32, settle_f32, target)
+                       False, scratch, list_span_f32, settle_f32, target)
     return found
 
 
