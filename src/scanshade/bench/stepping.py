@@ -98,6 +98,7 @@ def measure(width: int, stepping: str, rows: int = ROWS) -> dict:
 def _time_round(width, ways, rows, buffers):
     out = {}
     fixed, values = _triangle(width, rows)
+    _draw(fixed, values, width, rows, ways[-1], buffers[width])   # untimed: the last width's frame out of the caches
     for way in ways:
         t0 = time.perf_counter()
         _draw(fixed, values, width, rows, way, buffers[width])
