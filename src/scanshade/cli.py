@@ -15,7 +15,7 @@ import click
 from scanshade.cliutil import fail, parse_size, stepping_option
 
 from scanshade import __version__
-from scanshade.errors import SceneError
+from scanshade.errors import SceneError, warnings_as_lines
 
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
 
@@ -63,6 +63,7 @@ def main():
     Example:
       scanshade render scenes/teapot.toml -o teapot.png --stats
     """
+    warnings_as_lines()
 
 
 @main.command()

@@ -32,3 +32,29 @@ class SceneError(ScanshadeError):
         if self.key:
             where += f" {self.key}"
         return f"{self.file}: {where}: {self.message}"
+
+
+class ScanshadeWarning(UserWarning):
+    """Input drawn otherwise than it asks (a mesh file's texture that cannot be read, say): one line
+    naming the file; the CLI prints it as ``scanshade: warning: ...``."""
+
+
+def warnings_as_lines() -> None:
+    """Show every ScanshadeWarning, each time it is given, as one line ``scanshade: warning: ...`` on
+    stderr (the command's way; the Python API leaves warnings to the caller's settings)."""
+    import sys
+    import warnings
+
+    shown = warnings.showwarning
+    if getattr(shown, "one_line", False):
+        return
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ScanshadeWarning):
+            print(f"scanshade: warning: {message}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    show.one_line = True
+    warnings.showwarning = show
+    warnings.simplefilter("always", ScanshadeWarning)

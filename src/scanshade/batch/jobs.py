@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
 from scanshade.version import __version__
-from scanshade.errors import ScanshadeError
+from scanshade.errors import ScanshadeError, warnings_as_lines
 
 LEDGER_NAME = ".scanshade-batch.json"
 CONNECT_TIMEOUT = 10.0   # seconds to reach a Dask scheduler
@@ -236,6 +236,7 @@ def _start_worker(threads: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     _limit_threads(threads)   # also right when something imported Numba before us
+    warnings_as_lines()
 
 
 def _dask_task(task: Task) -> tuple[bool, bytes | str]:

@@ -15,13 +15,16 @@ trimesh is imported only when a file is loaded: a scene of primitives, or
 
 from __future__ import annotations
 
+import logging
 import math
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 from numba import njit
 
-from scanshade.errors import SceneError
+from scanshade.errors import ScanshadeWarning, SceneError
 from scanshade.geometry.mesh import Mesh
 
 # Where no face says which way a vertex faces (only zero-area faces meet
@@ -34,6 +37,37 @@ _CREASE_SLACK = 1e-12
 
 # A normal this close to unit length is left as it is.
 _UNIT_SLACK = 1e-12
+
+
+class _Collect(logging.Handler):
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.lines = []
+
+    def emit(self, record):
+        line = record.getMessage()
+        if record.exc_info and record.exc_info[1] is not None:
+            error = record.exc_info[1]
+            line += f" ({type(error).__name__}: {error})"
+        if line not in self.lines:
+            self.lines.append(line)
+
+
+@contextmanager
+def _trimesh_log_as_warnings(label: str):
+    """trimesh's own log of a load (a texture it could not find, with its traceback) as one
+    ScanshadeWarning a message, naming the file, instead of text on stderr."""
+    log = logging.getLogger("trimesh")
+    handler, propagate = _Collect(), log.propagate
+    log.addHandler(handler)
+    log.propagate = False
+    try:
+        yield
+    finally:
+        log.removeHandler(handler)
+        log.propagate = propagate
+    for line in handler.lines:
+        warnings.warn(f"{label}: {line}", ScanshadeWarning, stacklevel=3)
 
 
 def load_mesh_file(path, *, source: str, table: str) -> Mesh:
@@ -53,11 +87,12 @@ def load_mesh_file(path, *, source: str, table: str) -> Mesh:
     import trimesh
 
     try:
-        loaded = trimesh.load(str(path), process=False)
+        with _trimesh_log_as_warnings(label):
+            loaded = trimesh.load(str(path), process=False)
     except Exception as error:  # trimesh's loaders raise whatever their parser does
         raise fail(f"cannot be read as a mesh ({type(error).__name__}: {error})") from None
 
-    parts = [_part_arrays(geometry, transform) for geometry, transform in _triangle_parts(loaded)]
+    parts = [_part_arrays(geometry, transform, label) for geometry, transform in _triangle_parts(loaded)]
     parts = [part for part in parts if part["faces"].shape[0] > 0]
     if not parts:
         raise fail("has no faces (expected a triangle mesh)")
@@ -328,7 +363,7 @@ def _triangle_parts(loaded):
     return []  # point clouds, paths: nothing to shade
 
 
-def _part_arrays(geometry, transform: np.ndarray) -> dict:
+def _part_arrays(geometry, transform: np.ndarray, label: str) -> dict:
     """Positions, faces and the file's own vertex data of one part, placed.
 
     Must run before anything asks trimesh for vertex_normals: it computes
@@ -361,7 +396,7 @@ def _part_arrays(geometry, transform: np.ndarray) -> dict:
         "normals": normals,
         "uvs": _file_uvs(geometry.visual, n),
         "colors": _file_colors(geometry.visual, n),
-        "image": _file_image(geometry.visual),
+        "image": _file_image(geometry.visual, label),
     }
 
 
@@ -373,7 +408,20 @@ def _file_uvs(visual, n_vertices: int):
     return uv if uv.shape == (n_vertices, 2) else None
 
 
-def _file_image(visual):
+# What trimesh gives a part with texture coordinates and no material of its own
+# (trimesh.visual.material.color_image): a made-up 2x2 grey that would dim the
+# part to 100/255 of its light. An image of a file has the format it was read in.
+_PLACEHOLDER_PIXEL = (100, 100, 100, 255)
+
+
+def _is_placeholder(image) -> bool:
+    if getattr(image, "format", None) is not None or getattr(image, "size", None) != (2, 2):
+        return False
+    pixels = np.asarray(image)
+    return pixels.shape == (2, 2, 4) and bool((pixels == _PLACEHOLDER_PIXEL).all())
+
+
+def _file_image(visual, label: str):
     """The texture image of a textured part's material (an OBJ's map_Kd), as the samplers read it."""
     if getattr(visual, "kind", None) != "texture":
         return None
@@ -381,13 +429,15 @@ def _file_image(visual):
     image = getattr(material, "image", None) if material is not None else None
     if image is None:
         image = getattr(material, "baseColorTexture", None)   # a glTF material
-    if image is None:
+    if image is None or _is_placeholder(image):
         return None
     from scanshade.scene.images import image_pixels
 
     try:
         return image_pixels(image)
-    except (ValueError, OSError):   # an image the file names but Pillow cannot use: drawn untextured
+    except (ValueError, OSError) as error:   # an image the file names but Pillow cannot use
+        warnings.warn(f"{label}: its texture image cannot be used ({error}); drawn untextured", ScanshadeWarning,
+                      stacklevel=2)
         return None
 
 
