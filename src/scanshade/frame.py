@@ -12,10 +12,12 @@ vertices; `cleared_frame` the frame cleared to the background.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from scanshade.assets import object_mesh
+from scanshade.errors import SceneError
 from scanshade.geometry import transform
 from scanshade.geometry.vertex import object_geometry
 from scanshade.kernelargs import as_input
@@ -128,3 +130,47 @@ def cleared_frame(scene) -> np.ndarray:
     frame = np.empty((r.height, r.width, 3), np.float32)
     framebuffer.fill_color(frame, background_rgb(scene))
     return frame
+
+
+# What a pixel of a frame holds at most while it is drawn: depth and id (8 bytes), up to eight
+# float32 attributes (32), the float32 color (12) and the shading's own rows (12).
+FRAME_BYTES_PER_PIXEL = 64
+
+
+def check_frame_memory(scene) -> None:
+    """Refuse, in one line with the numbers, a frame whose buffers would not fit in the memory
+    available to this process (physical memory, or the cgroup's limit where there is one)."""
+    r = scene.render
+    need = r.width * r.height * FRAME_BYTES_PER_PIXEL
+    available = _available_bytes()
+    if available is not None and need > available:
+        raise SceneError(scene.source, "render", "width",
+                         f"a {r.width}x{r.height} frame needs about {_size(need)} for its buffers; "
+                         f"{_size(available)} are available")
+
+
+def _size(n: int) -> str:
+    return f"{n / 1e9:.1f} GB" if n >= 1e9 else f"{n / 1e6:.0f} MB"
+
+
+def _available_bytes() -> int | None:
+    """Memory this process may still take, or None where it cannot be told (not Linux)."""
+    free = None
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                free = int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    for limit_file, used_file in (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+                                  ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                                   "/sys/fs/cgroup/memory/memory.usage_in_bytes")):
+        try:
+            limit = Path(limit_file).read_text().strip()
+            if limit != "max":
+                left = int(limit) - int(Path(used_file).read_text())
+                free = left if free is None else min(free, left)
+            break
+        except (OSError, ValueError):
+            continue
+    return free

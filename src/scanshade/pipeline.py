@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scanshade.frame import Lighting, scene_parts
+from scanshade.frame import Lighting, check_frame_memory, scene_parts
 from scanshade.geometry import transform
 from scanshade.plain import draw_filled, draw_lines_mode
 from scanshade.raster import framebuffer
@@ -69,6 +69,8 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     """
     stats = stats if stats is not None else RenderStats()
     r = scene.render
+    if out is None:   # a frame drawn into the caller's array has been drawn at that size before
+        check_frame_memory(scene)
     target = framebuffer.color_target(r.height, r.width, out)
     t = time.perf_counter()
     view, proj = transform.camera_matrices(scene.camera, r.width, r.height)

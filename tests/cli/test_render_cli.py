@@ -324,3 +324,68 @@ def test_the_scenes_stepping_key_is_the_default_the_option_overrides(tmp_path):
     assert "stepping: anchored (" in run("render", scene, "--explain").output
     assert "stepping: incremental-float32 (" in run("render", scene, "--explain", "--stepping",
                                                     "incremental-float32").output
+
+
+# --- limits instead of crashes ------------------------------------------------
+
+def _scene(tmp_path, text):
+    scene = tmp_path / "limits.toml"
+    scene.write_text("[render]\nwidth = 32\nheight = 24\n" + text, encoding="utf-8")
+    return scene
+
+
+def test_a_primitive_of_too_many_triangles_is_refused_before_it_is_built(tmp_path):
+    scene = _scene(tmp_path, '[[object]]\nmesh = { primitive = "sphere", slices = 1000000, stacks = 1000000 }\n')
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), "limits.toml", "[object.0.mesh]",
+                   "2,000,000,000,000 triangles", "20,000,000")
+    from scanshade.geometry.primitives import make_primitive
+    with pytest.raises(ValueError, match="torus with sides = 100000, rings = 100000 would make 20,000,000,000"):
+        make_primitive("torus", sides=100000, rings=100000)
+
+
+def test_a_mesh_file_of_too_many_triangles_is_refused_from_its_header(tmp_path):
+    (tmp_path / "big.ply").write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+                                       b"property float y\nproperty float z\nelement face 60000000\n"
+                                       b"property list uchar int vertex_indices\nend_header\n")
+    scene = _scene(tmp_path, '[[object]]\nmesh = "big.ply"\n')
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), "[object.0] mesh", "big.ply",
+                   "60,000,000 triangles", "50,000,000")
+
+
+def test_a_mesh_file_of_too_many_triangles_is_refused_once_read(tmp_path, monkeypatch):
+    from scanshade.geometry import meshes
+    monkeypatch.setattr(meshes, "MAX_MESH_TRIANGLES", 10)
+    (tmp_path / "cube.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n" + "f 1 2 3\nf 1 3 4\n" * 6)
+    scene = _scene(tmp_path, '[[object]]\nmesh = "cube.obj"\n')
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), "cube.obj", "has 12 triangles, more than the 10")
+
+
+def test_a_texture_of_too_many_pixels_is_refused_with_its_size(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from scanshade.scene import images
+    monkeypatch.setattr(images, "MAX_TEXTURE_PIXELS", 100)
+    Image.new("RGB", (20, 10)).save(tmp_path / "wide.png")
+    scene = _scene(tmp_path, '[[object]]\nmesh = "plane"\ntexture = "wide.png"\n')
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), "[object.0] texture", "wide.png",
+                   "20x10 = 200 pixels, more than the 100")
+
+
+def test_a_texture_pillow_refuses_as_a_bomb_is_refused_with_its_size(tmp_path, monkeypatch):
+    from PIL import Image
+    Image.new("RGB", (30, 10)).save(tmp_path / "bomb.png")
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 100)   # Pillow refuses past twice this: 300 > 200
+    scene = _scene(tmp_path, '[[object]]\nmesh = "plane"\ntexture = "bomb.png"\n')
+    assert_refused(run("render", scene, "-o", tmp_path / "out.png"), "bomb.png", "the image has 300 pixels")
+
+
+def test_a_frame_larger_than_the_memory_available_is_refused(tmp_path, monkeypatch):
+    from scanshade import frame
+    monkeypatch.setattr(frame, "_available_bytes", lambda: 10_000_000)
+    scene = _scene(tmp_path, "[[object]]\n")
+    out = tmp_path / "out.png"
+    out.write_bytes(b"before")
+    assert_refused(run("render", scene, "-o", out, "--size", "1000x1000"), "limits.toml", "[render] width",
+                   "1000x1000 frame needs about 64 MB", "10 MB are available")
+    assert out.read_bytes() == b"before"
+    assert_ok(run("render", scene, "-o", out))   # 32x24 fits

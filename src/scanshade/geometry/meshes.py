@@ -39,6 +39,34 @@ _CREASE_SLACK = 1e-12
 _UNIT_SLACK = 1e-12
 
 
+# A mesh file's triangles at most: the arrays drawn from 50 million take about 10 GB.
+MAX_MESH_TRIANGLES = 50_000_000
+
+
+def _too_many(n: int) -> str:
+    return f"has {n:,} triangles, more than the {MAX_MESH_TRIANGLES:,} a mesh file may have"
+
+
+def _declared_triangles(path: Path) -> int | None:
+    """The face count a PLY header or a binary STL states, read without loading the file; else None."""
+    try:
+        with path.open("rb") as file:
+            head = file.read(4096)
+    except OSError:
+        return None
+    suffix = path.suffix.lower()
+    if suffix == ".ply" and head.startswith(b"ply"):
+        for line in head.split(b"end_header")[0].splitlines():
+            words = line.split()
+            if len(words) == 3 and words[:2] == [b"element", b"face"] and words[2].isdigit():
+                return int(words[2])
+    elif suffix == ".stl" and len(head) >= 84 and not head.lstrip().startswith(b"solid"):
+        count = int.from_bytes(head[80:84], "little")
+        if path.stat().st_size == 84 + 50 * count:   # only a file of exactly that many facets is binary
+            return count
+    return None
+
+
 class _Collect(logging.Handler):
     def __init__(self):
         super().__init__(logging.WARNING)
@@ -84,6 +112,9 @@ def load_mesh_file(path, *, source: str, table: str) -> Mesh:
 
     if not Path(path).is_file():
         raise fail("no such file")
+    declared = _declared_triangles(Path(path))
+    if declared is not None and declared > MAX_MESH_TRIANGLES:   # said before trimesh reads it all
+        raise fail(_too_many(declared))
     import trimesh
 
     try:
@@ -96,6 +127,9 @@ def load_mesh_file(path, *, source: str, table: str) -> Mesh:
     parts = [part for part in parts if part["faces"].shape[0] > 0]
     if not parts:
         raise fail("has no faces (expected a triangle mesh)")
+    total = sum(part["faces"].shape[0] for part in parts)
+    if total > MAX_MESH_TRIANGLES:
+        raise fail(_too_many(total))
     mesh = _join_parts(parts)
 
     if not np.all(np.isfinite(mesh.positions)):

@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from scanshade.geometry.mesh import Mesh
+from scanshade.scene.load import too_many_triangles
 
 # Newell's teapot as GLUT 3.7 stores it: each of the 10 patches lists 16
 # indices into the control points, row-major as p[j][k] (j runs along the
@@ -115,6 +116,10 @@ def make_primitive(name: str, **params) -> Mesh:
     if unknown:
         allowed = ", ".join(PRIMITIVES[name])
         raise ValueError(f"{name} has no parameter {unknown[0]!r} (its parameters: {allowed})")
+    counts = {key: value for key, value in params.items() if isinstance(value, int)}
+    refused = too_many_triangles(name, counts)
+    if refused:
+        raise ValueError(refused)
     return build(**params)
 
 

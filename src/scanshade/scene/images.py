@@ -13,6 +13,7 @@ modification time: the loader and the frames of one scene decode once.
 from __future__ import annotations
 
 import functools
+import re
 from pathlib import Path
 
 import numpy as np
@@ -29,16 +30,36 @@ def read_image(path) -> np.ndarray:
     return _decoded(str(path), info.st_mtime_ns, info.st_size)
 
 
+# A texture's pixels at most: 8192 x 8192, 1 GB as the samplers' float32 RGBA (its mipmaps a
+# third more). Pillow's own guard against decompression bombs stops at about 179 million pixels
+# with an exception of its own; this one says the numbers first.
+MAX_TEXTURE_PIXELS = 8192 * 8192
+
+
 @functools.lru_cache(maxsize=16)
 def _decoded(path: str, mtime_ns: int, size: int) -> np.ndarray:
+    import warnings
+
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(path) as image:
+        with warnings.catch_warnings():   # Pillow's bomb warning: the size is checked here instead
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            image = Image.open(path)
+        with image:
+            width, height = image.size
+            if width * height > MAX_TEXTURE_PIXELS:
+                raise ValueError(f"the image is {width}x{height} = {width * height:,} pixels, more than the "
+                                 f"{MAX_TEXTURE_PIXELS:,} a texture may have")
             image.load()
             pixels = image_pixels(image)
     except UnidentifiedImageError:
         raise ValueError("not an image file Pillow can decode") from None
+    except Image.DecompressionBombError as error:   # refused by Pillow before its size could be asked
+        found = re.search(r"\((\d+) pixels\)", str(error))
+        count = f"{int(found.group(1)):,}" if found else "too many"
+        raise ValueError(f"the image has {count} pixels, more than the {MAX_TEXTURE_PIXELS:,} a texture may "
+                         f"have") from None
     pixels.flags.writeable = False
     return pixels
 

@@ -217,6 +217,37 @@ _PRIMITIVES: dict[str, dict[str, tuple[float | int, Check]]] = {
 PRIMITIVES = tuple(_PRIMITIVES)
 _PRIMITIVE = _choice(*PRIMITIVES)
 
+# A primitive's triangles at most: a sphere of slices = stacks = 3000 has 18 million, and its
+# arrays take about 2 GB before a frame is drawn. Past it the scene is refused before anything
+# is built (the product of counts as given could not be allocated at all).
+MAX_PRIMITIVE_TRIANGLES = 20_000_000
+
+
+def primitive_triangles(name: str, params: dict) -> int:
+    """How many triangles primitive `name` builds with `params` (its defaults filled in), at most."""
+    p = {key: default for key, (default, _) in _PRIMITIVES[name].items()} | dict(params)
+    if name == "teapot":
+        return 32 * 2 * p["grid"] ** 2   # 32 Bezier patches of grid x grid quads
+    if name == "sphere":
+        return 2 * p["slices"] * p["stacks"]
+    if name == "plane":
+        return 2 * p["divisions"] ** 2
+    if name in ("cylinder", "cone"):
+        return 2 * p["slices"] * p["stacks"] + 2 * p["slices"]
+    if name == "torus":
+        return 2 * p["sides"] * p["rings"]
+    return 12   # the cube
+
+
+def too_many_triangles(name: str, params: dict) -> str | None:
+    """Why primitive `name` with `params` is refused (one line with the numbers), or None."""
+    n = primitive_triangles(name, params)
+    if n <= MAX_PRIMITIVE_TRIANGLES:
+        return None
+    given = ", ".join(f"{key} = {value}" for key, value in params.items())
+    return (f"{name} with {given} would make {n:,} triangles, more than the {MAX_PRIMITIVE_TRIANGLES:,} "
+            f"a primitive may have")
+
 
 def _mesh(value, where) -> MeshSource:
     if isinstance(value, dict):
@@ -243,6 +274,9 @@ def _primitive_table(table: dict, where: _Where) -> MeshSource:
     spec = {"primitive": _PRIMITIVE} | {key: check for key, (_, check) in _PRIMITIVES[name].items()}
     given = _read_table(table, spec, where)
     del given["primitive"]
+    refused = too_many_triangles(name, given)
+    if refused:
+        raise where.error(refused)
     return _primitive(name, given)
 
 
