@@ -11,6 +11,8 @@ vertices; `cleared_frame` the frame cleared to the background.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -174,3 +176,79 @@ def _available_bytes() -> int | None:
         except (OSError, ValueError):
             continue
     return free
+
+
+# A fitted camera leaves this much room around the model on its tightest side.
+FIT_MARGIN = 1.1
+
+
+def fitted_scene(scene):
+    """The scene with a fitted camera ([camera] fit = true) made concrete: eye, target, near and far
+    (and the ortho box) set so that every vertex of every object is in view with FIT_MARGIN to
+    spare, seen from the camera's direction and aimed at the center of the objects' box; near and
+    far hug the model, so that a tiny or a far-off model keeps its depth precision. A scene
+    without fit is returned as it is."""
+    cam = scene.camera
+    if not cam.fit:
+        return scene
+    points = _world_points(scene)
+    center = (points.min(axis=0) + points.max(axis=0)) / 2.0
+    radius = max(float(np.sqrt(((points - center) ** 2).sum(axis=1).max())),
+                 1e-12 * max(1.0, float(np.abs(center).max())))   # a model of one point still gets a view
+    back = _view_direction(cam)                                  # from the target toward the eye
+    right = np.cross(np.asarray(cam.up, dtype=np.float64), back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    aspect = scene.render.width / scene.render.height
+    perspective = cam.projection == "perspective"
+    tan_y = math.tan(math.radians(cam.fov_y) / 2.0) if perspective else 1.0
+    for _ in range(3):   # aim between the model's extremes as seen, then fit again
+        rel = points - center
+        x, y, z = rel @ right, rel @ up, rel @ back              # z: toward the eye
+        if perspective:
+            # every point inside the frustum with the margin: |x| m / (d - z) <= tan_x, and so for y
+            distance = float(max((z + FIT_MARGIN * np.abs(x) / (tan_y * aspect)).max(),
+                                 (z + FIT_MARGIN * np.abs(y) / tan_y).max(), z.max() + 0.05 * radius))
+            depth = distance - z
+            x, y = x / depth * distance, y / depth * distance    # as seen, at the target's depth
+        center = center + right * (x.max() + x.min()) / 2.0 + up * (y.max() + y.min()) / 2.0
+    rel = points - center
+    x, y, z = np.abs(rel @ right), np.abs(rel @ up), rel @ back
+    if perspective:
+        distance = float(max((z + FIT_MARGIN * x / (tan_y * aspect)).max(), (z + FIT_MARGIN * y / tan_y).max(),
+                             z.max() + 0.05 * radius))
+        ortho = cam.ortho
+    else:
+        half_height = FIT_MARGIN * max(float(y.max()), float(x.max()) / aspect, 1e-3 * radius)
+        ortho = (-half_height * aspect, half_height * aspect, -half_height, half_height)
+        distance = float(z.max()) + radius
+    slack = 0.01 * radius
+    eye = center + back * distance
+    camera = dataclasses.replace(cam, eye=tuple(float(v) for v in eye), target=tuple(float(v) for v in center),
+                                 near=distance - float(z.max()) - slack, far=distance - float(z.min()) + slack,
+                                 ortho=ortho, fit=False, azimuth=None, elevation=None)
+    return dataclasses.replace(scene, camera=camera)
+
+
+def _world_points(scene) -> np.ndarray:
+    """Every object's vertices as placed in the world."""
+    points = []
+    for index, obj in enumerate(scene.objects):
+        model = transform.model_matrix(obj.translate, obj.rotate, obj.scale)
+        points.append(object_mesh(obj, index, scene).positions @ model[:3, :3].T + model[:3, 3])
+    return np.concatenate(points)
+
+
+def _view_direction(cam) -> np.ndarray:
+    """Unit vector from the target toward the eye: eye - target, or the azimuth and elevation."""
+    if cam.azimuth is None and cam.elevation is None:
+        d = np.subtract(cam.eye, cam.target, dtype=np.float64)
+        return d / np.linalg.norm(d)
+    up = np.asarray(cam.up, dtype=np.float64)
+    up = up / np.linalg.norm(up)
+    front = np.array([0.0, 0.0, 1.0]) if abs(up[2]) < 0.9 else np.array([0.0, -1.0, 0.0])   # +z, or -y for z up
+    front = front - up * (front @ up)
+    front = front / np.linalg.norm(front)
+    right = np.cross(up, front)
+    az, el = math.radians(cam.azimuth or 0.0), math.radians(cam.elevation or 0.0)
+    return math.cos(el) * (math.cos(az) * front + math.sin(az) * right) + math.sin(el) * up

@@ -318,7 +318,27 @@ _CAMERA = {
                      sizes=(4,), ok=lambda o: o[0] != o[1] and o[2] != o[3]),
     "near": _ANY,
     "far": _ANY,
+    "fit": _boolean,
+    "azimuth": _ANY,
+    "elevation": _number("a number of degrees in [-90, 90]", lambda x: -90 <= x <= 90),
 }
+
+# Keys that fit = true sets itself, and what they may not be given with.
+_FIT_SETS = ("near", "far")
+_DIRECTION_KEYS = ("azimuth", "elevation")
+
+
+def _check_fit_keys(table: dict, where: _Where) -> None:
+    """A fitted camera's own keys, each refused with the key it collides with."""
+    fit = table.get("fit") is True
+    for key in _FIT_SETS:
+        if fit and key in table:
+            raise where.at(key).error(f"cannot be given with fit = true, which sets near and far itself")
+    for key in _DIRECTION_KEYS:
+        if key in table and not fit:
+            raise where.at(key).error("is a fitted camera's view direction: give it with fit = true")
+        if key in table and "eye" in table:
+            raise where.at(key).error("cannot be given with eye: both set the direction the camera looks from")
 
 _LIGHT_MODEL = {
     "ambient": _COLOR,
@@ -387,6 +407,11 @@ def _build(base, table: dict, spec: dict[str, Check], where: _Where, rules=()):
 
 def _cross(a, b) -> tuple[float, float, float]:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _camera(table: dict, where: _Where) -> Camera:
+    _check_fit_keys(table, where)
+    return _build(Camera(), table, _CAMERA, where, rules=(_check_camera,))
 
 
 def _check_camera(camera: Camera, where: _Where) -> None:
@@ -459,8 +484,7 @@ def scene_from_dict(data: dict, source: str, base_dir: Path) -> Scene:
     _reject_unknown(data, _TABLES, where, what="table")
     return Scene(
         render=_build(Render(), _section(data, "render", where), _RENDER, where.into("render")),
-        camera=_build(Camera(), _section(data, "camera", where), _CAMERA, where.into("camera"),
-                      rules=(_check_camera,)),
+        camera=_camera(_section(data, "camera", where), where.into("camera")),
         light_model=_build(LightModel(), _section(data, "light_model", where), _LIGHT_MODEL,
                            where.into("light_model")),
         lights=_lights(data, where),

@@ -43,6 +43,9 @@ class Camera:
     ortho: Vec4 = (-2.0, 2.0, -2.0, 2.0)
     near: float = 0.1
     far: float = 100.0
+    fit: bool = False                 # eye's distance, near, far (and ortho) set to frame every object
+    azimuth: float | None = None      # with fit: the view's direction, degrees around up from the front
+    elevation: float | None = None    # with fit: degrees above the horizon
 
 
 @dataclass(frozen=True)
