@@ -16,6 +16,7 @@ from scanshade.cliutil import fail, parse_size, stepping_option
 
 from scanshade import __version__
 from scanshade.errors import SceneError, warnings_as_lines
+from scanshade.scene.studio import UPS
 
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
 
@@ -40,18 +41,49 @@ def _print_stats(stats, load_s: float, write_s: float) -> None:
                f"fragments {stats.fragments}")
 
 
-def _explain(scene, overrides) -> None:
+def _explain(load, overrides) -> None:
     from scanshade.pipeline import with_overrides
-    from scanshade.scene.load import load_scene
     from scanshade.shading.plan import explain
 
     try:
-        loaded = load_scene(scene if scene is not None else builtin_scene_path())
         # The plan reads mesh files (an OBJ may bring its own texture): their errors are the scene's too.
-        text = explain(with_overrides(loaded, **overrides))
+        text = explain(with_overrides(load(), **overrides))
     except SceneError as error:
         fail(str(error))
     click.echo(text)
+
+
+def _numbers(count: int):
+    """A click callback: `count` comma-separated numbers, as a tuple of floats."""
+    def parse(ctx, param, value):
+        if value is None:
+            return None
+        try:
+            numbers = tuple(float(v) for v in value.split(","))
+        except ValueError:
+            numbers = ()
+        if len(numbers) != count:
+            raise click.BadParameter(f"expected {count} numbers separated by commas, got {value!r}")
+        return numbers
+    return parse
+
+
+def _scene_loader(scene, studio_keys, print_scene):
+    """A function that loads what to draw: the scene file, the built-in teapot, or a mesh file's
+    studio scene; None when --print-scene printed the studio scene instead."""
+    from scanshade.scene.load import load_scene
+
+    if scene is None or scene.suffix.lower() == ".toml":
+        if studio_keys or print_scene:
+            raise click.UsageError("--view, --up, --material, --background and --print-scene are for a mesh file")
+        path = scene if scene is not None else builtin_scene_path()
+        return lambda: load_scene(path)
+    from scanshade.scene.studio import studio, studio_dict, to_toml
+
+    if print_scene:
+        click.echo(to_toml(studio_dict(str(scene), **studio_keys)), nl=False)
+        return None
+    return lambda: studio(scene, **studio_keys)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -79,31 +111,46 @@ def main():
               help="Print the effect plan: what is computed per light and object, and which kernel variant runs.")
 @click.option("--turntable", type=click.IntRange(min=1), metavar="N",
               help="N frames orbiting the camera about its target: OUTPUT is .gif (or .mp4).")
-def render(scene, output, shading, specular, stepping, size, stats, explain, turntable):
-    """Render SCENE (a TOML file) to OUTPUT.
+@click.option("--view", callback=_numbers(2), metavar="AZIMUTH,ELEVATION",
+              help="A mesh file's view in degrees from its front (default 35,25).")
+@click.option("--up", type=click.Choice(sorted(UPS)), help="A mesh file's up axis (default +y; +z for CAD files).")
+@click.option("--material", metavar="NAME", help="A material preset for every part of a mesh file.")
+@click.option("--background", callback=_numbers(3), metavar="R,G,B", help="A mesh file's background color.")
+@click.option("--print-scene", is_flag=True, help="Print the scene generated for a mesh file, as TOML, and stop.")
+def render(scene, output, shading, specular, stepping, size, stats, explain, turntable, view, up, material,
+           background, print_scene):
+    """Render SCENE (a TOML file, or a mesh file in a generated studio scene) to OUTPUT.
 
-    Without SCENE, renders the built-in teapot program scene.
+    Without SCENE, renders the built-in teapot program scene. A mesh file
+    (.obj .ply .stl .off .glb .gltf) is drawn with a fitted camera, three
+    lights fixed to the camera and its own colors; --print-scene shows the
+    scene as TOML.
 
     \b
     Examples:
       scanshade render -o teapot.png
       scanshade render scenes/desk_lamp.toml -o lamp.png --shading phong --size 1280x960
       scanshade render scenes/desk_lamp.toml --explain
+      scanshade render bunny.obj -o bunny.png --view 20,10
     """
     from scanshade.output import FORMATS, encode, write_atomic
 
+    studio_keys = {key: value for key, value in (("view", view), ("up", up), ("material", material),
+                                                   ("background", background)) if value is not None}
+    load = _scene_loader(scene, studio_keys, print_scene)
+    if load is None:
+        return
     if output is None and not explain:
         raise click.UsageError("Missing option '-o' / '--output' (or give --explain alone to print the plan).")
     overrides = {"shading": shading, "specular": specular, "stepping": stepping, "size": size}
     if explain:
-        _explain(scene, overrides)
+        _explain(load, overrides)
         if output is None:
             return
     if turntable is not None:
         from scanshade.batch.turntable import turntable_command
 
-        turntable_command(scene if scene is not None else builtin_scene_path(), output, turntable,
-                          stats=stats, **overrides)
+        turntable_command(load, output, turntable, stats=stats, **overrides)
         return
     suffix = output.suffix.lower()
     if suffix not in FORMATS:
@@ -113,9 +160,8 @@ def render(scene, output, shading, specular, stepping, size, stats, explain, tur
     try:
         t0 = time.perf_counter()
         from scanshade.pipeline import RenderStats, render as render_scene
-        from scanshade.scene.load import load_scene
 
-        loaded = load_scene(scene if scene is not None else builtin_scene_path())
+        loaded = load()
         t1 = time.perf_counter()
         frame_stats = RenderStats()
         image = render_scene(loaded, stats=frame_stats, **overrides)

@@ -389,3 +389,76 @@ def test_a_frame_larger_than_the_memory_available_is_refused(tmp_path, monkeypat
                    "1000x1000 frame needs about 64 MB", "10 MB are available")
     assert out.read_bytes() == b"before"
     assert_ok(run("render", scene, "-o", out))   # 32x24 fits
+
+
+# --- a mesh file straight to a picture ------------------------------------------
+
+def _model_files(folder):
+    """The same sphere in four formats, written by trimesh's own exporters."""
+    import trimesh
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    names = []
+    for suffix in (".obj", ".ply", ".stl", ".glb"):
+        names.append(f"ball{suffix}")
+        sphere.export(folder / names[-1])
+    return names
+
+
+def test_a_mesh_file_renders_in_a_studio_scene(tmp_path, monkeypatch):
+    from scanshade.scene.studio import BACKGROUND
+    monkeypatch.chdir(tmp_path)
+    for name in _model_files(tmp_path):
+        assert_ok(run("render", name, "-o", f"{name}.png", "--size", "64x48"))
+        image, _ = read_png(f"{name}.png")
+        assert image.shape == (48, 64, 3)
+        np.testing.assert_array_equal(image[0, 0], np.floor(np.array(BACKGROUND) * 255 + 0.5))
+        assert image[24, 32].min() > 60   # the lit model in the middle
+        covered = (image != image[0, 0]).any(axis=-1)
+        assert not covered[0].any() and not covered[-1].any()   # framed whole
+
+
+def test_print_scene_renders_the_same_picture_from_the_current_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _model_files(tmp_path)
+    result = run("render", "ball.ply", "--print-scene", "--view", "10,5", "--material", "gold")
+    assert_ok(result)
+    assert 'mesh = "ball.ply"' in result.output and 'material = "gold"' in result.output
+    Path("studio.toml").write_text(result.output)
+    assert_ok(run("render", "ball.ply", "-o", "direct.png", "--view", "10,5", "--material", "gold", *SMALL))
+    assert_ok(run("render", "studio.toml", "-o", "saved.png", *SMALL))
+    assert read_png("direct.png")[1] == read_png("saved.png")[1]
+
+
+def test_a_mesh_files_options_change_the_picture(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _model_files(tmp_path)
+    assert_ok(run("render", "ball.obj", "-o", "plain.png", *SMALL))
+    assert_ok(run("render", "ball.obj", "-o", "white.png", "--background", "1,1,1", *SMALL))
+    assert_ok(run("render", "ball.obj", "-o", "gold.png", "--material", "gold", *SMALL))
+    assert_ok(run("render", "ball.obj", "-o", "cad.png", "--up", "+z", "--view", "0,60", *SMALL))
+    plain, white, gold = (read_png(f"{n}.png")[0] for n in ("plain", "white", "gold"))
+    assert (white[0, 0] == 255).all() and (plain[0, 0] != 255).all()
+    gold_center, plain_center = gold[24, 32].astype(int), plain[24, 32].astype(int)
+    assert gold_center[0] - gold_center[2] > 40 and abs(plain_center[0] - plain_center[2]) < 15   # gold, grey
+    assert read_png("cad.png")[1] != read_png("plain.png")[1]
+
+
+def test_a_mesh_file_that_cannot_be_read_is_one_line(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    Path("broken.obj").write_text("this is not a mesh\n")
+    assert_refused(run("render", "broken.obj", "-o", "out.png"), "broken.obj", "no faces")
+    assert_refused(run("render", "missing.glb", "-o", "out.png"), "missing.glb", "No such file")
+    Path("notes.xyz").write_text("1 2 3\n")
+    assert_refused(run("render", "notes.xyz", "-o", "out.png"), "notes.xyz", ".gltf")
+
+
+def test_studio_options_are_for_mesh_files_only(tmp_path):
+    result = run("render", TEAPOT, "-o", tmp_path / "out.png", "--view", "10,10")
+    assert result.exit_code == 2 and "are for a mesh file" in result.output
+
+
+def test_the_python_api_draws_a_mesh_file_in_one_call(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _model_files(tmp_path)
+    image = scanshade.render(scanshade.studio("ball.glb", size=(40, 30)))
+    assert image.shape == (30, 40, 3) and image.dtype == np.float32 and image[15, 20].min() > 0.2

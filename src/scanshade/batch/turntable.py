@@ -120,17 +120,17 @@ def _check_output(output: Path) -> None:
         _fail(f"{output}: the folder {str(output.parent)!r} does not exist")
 
 
-def turntable_command(scene_path: Path, output: Path, frames: int, *, stats: bool = False, **overrides) -> None:
-    """`scanshade render SCENE --turntable N -o out.gif`: errors as the render command's."""
+def turntable_command(load, output: Path, frames: int, *, stats: bool = False, **overrides) -> None:
+    """`scanshade render SCENE --turntable N -o out.gif`: errors as the render command's; load() gives
+    the scene (a scene file's, or a mesh file's studio scene)."""
     import click
 
     from scanshade.errors import SceneError
-    from scanshade.scene.load import load_scene
 
     _check_output(output)
     try:
         start = time.perf_counter()
-        scene = load_scene(scene_path)
+        scene = load()
         images = render_frames(scene, frames, **overrides)
         write_animation(output, images)
     except SceneError as error:

@@ -31,7 +31,7 @@ from .materials import PRESETS
 from .model import STEPPING_WAYS, Camera, Light, LightModel, Material, MeshSource, Object, Render, Scene
 
 MAX_LIGHTS = 8  # GL_LIGHT0 .. GL_LIGHT7
-MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".off", ".glb")
+MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 _BLACK = (0.0, 0.0, 0.0)
 
 
@@ -320,7 +320,8 @@ _CAMERA = {
     "far": _ANY,
     "fit": _boolean,
     "azimuth": _ANY,
-    "elevation": _number("a number of degrees in [-90, 90]", lambda x: -90 <= x <= 90),
+    "elevation": _number("a number of degrees in (-90, 90), both excluded (90 looks along up)",
+                         lambda x: -90 < x < 90),
 }
 
 # Keys that fit = true sets itself, and what they may not be given with.
@@ -415,12 +416,20 @@ def _camera(table: dict, where: _Where) -> Camera:
 
 
 def _check_camera(camera: Camera, where: _Where) -> None:
+    if camera.azimuth is not None or camera.elevation is not None:   # fit's direction, not eye's
+        if not any(camera.up):
+            raise where.at("up").error(f"expected up non-zero, got {_show(camera.up)}")
+        return _check_depth_range(camera, where)
     forward = tuple(t - e for t, e in zip(camera.target, camera.eye))
     if not any(forward):
         raise where.at("target").error(f"expected target != eye, both are {_show(camera.eye)}")
     # gluLookAt builds its frame from cross(forward, up): it must not vanish.
     if math.hypot(*_cross(forward, camera.up)) <= 1e-12 * math.hypot(*forward) * math.hypot(*camera.up):
         raise where.at("up").error(f"expected up non-zero and not parallel to target - eye, got {_show(camera.up)}")
+    _check_depth_range(camera, where)
+
+
+def _check_depth_range(camera: Camera, where: _Where) -> None:
     if camera.projection == "perspective" and camera.near <= 0:
         raise where.at("near").error(f"expected near > 0 for a perspective projection, got {camera.near:g}")
     if camera.far <= camera.near:
