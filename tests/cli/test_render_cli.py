@@ -462,3 +462,14 @@ def test_the_python_api_draws_a_mesh_file_in_one_call(tmp_path, monkeypatch):
     _model_files(tmp_path)
     image = scanshade.render(scanshade.studio("ball.glb", size=(40, 30)))
     assert image.shape == (30, 40, 3) and image.dtype == np.float32 and image[15, 20].min() > 0.2
+
+
+def test_a_mesh_file_turns_on_a_turntable_and_explains_its_plan(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _model_files(tmp_path)
+    assert_ok(run("render", "ball.stl", "--turntable", "3", "-o", "turn.gif", *SMALL))
+    frames = iio.imread("turn.gif", index=None)
+    assert frames.shape[0] == 3 and frames.shape[1:3] == (48, 64)
+    explained = run("render", "ball.stl", "--explain")
+    assert_ok(explained)
+    assert explained.output.startswith("mode: phong")
