@@ -26,7 +26,7 @@ LAYERS = (
     ("scanshade.frame",),
     ("scanshade.plain", "scanshade.effects"),
     ("scanshade.pipeline",),
-    ("scanshade.output", "scanshade.cliutil", "scanshade.bench", "scanshade.batch"),
+    ("scanshade.output", "scanshade.cliutil", "scanshade.bench", "scanshade.batch", "scanshade.direct"),
     ("scanshade.cli", "scanshade.__main__", "scanshade"),
 )
 

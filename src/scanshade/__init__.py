@@ -8,7 +8,7 @@
 from scanshade import _numba_setup  # noqa: F401  (a writable kernel cache before any kernel)
 from scanshade.version import __version__
 
-__all__ = ["__version__", "load_scene", "render", "studio", "Scene", "SceneError"]
+__all__ = ["__version__", "load_scene", "render", "studio", "picture", "Picture", "Scene", "SceneError"]
 
 
 def __getattr__(name):
@@ -19,9 +19,9 @@ def __getattr__(name):
     if name == "render":
         from scanshade.pipeline import render
         return render
-    if name == "studio":
-        from scanshade.scene.studio import studio
-        return studio
+    if name in ("studio", "picture", "Picture"):
+        from scanshade import direct
+        return getattr(direct, name)
     if name == "Scene":
         from scanshade.scene.model import Scene
         return Scene

@@ -12,11 +12,10 @@ from pathlib import Path
 
 import click
 
-from scanshade.cliutil import fail, parse_size, stepping_option
+from scanshade.cliutil import fail, parse_size, stepping_option, studio_keys, studio_options
 
 from scanshade import __version__
 from scanshade.errors import SceneError, warnings_as_lines
-from scanshade.scene.studio import UPS
 
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
 
@@ -53,37 +52,22 @@ def _explain(load, overrides) -> None:
     click.echo(text)
 
 
-def _numbers(count: int):
-    """A click callback: `count` comma-separated numbers, as a tuple of floats."""
-    def parse(ctx, param, value):
-        if value is None:
-            return None
-        try:
-            numbers = tuple(float(v) for v in value.split(","))
-        except ValueError:
-            numbers = ()
-        if len(numbers) != count:
-            raise click.BadParameter(f"expected {count} numbers separated by commas, got {value!r}")
-        return numbers
-    return parse
-
-
-def _scene_loader(scene, studio_keys, print_scene):
+def _scene_loader(scene, keys, print_scene):
     """A function that loads what to draw: the scene file, the built-in teapot, or a mesh file's
     studio scene; None when --print-scene printed the studio scene instead."""
     from scanshade.scene.load import load_scene
 
     if scene is None or scene.suffix.lower() == ".toml":
-        if studio_keys or print_scene:
+        if keys or print_scene:
             raise click.UsageError("--view, --up, --material, --background and --print-scene are for a mesh file")
         path = scene if scene is not None else builtin_scene_path()
         return lambda: load_scene(path)
     from scanshade.scene.studio import studio, studio_dict, to_toml
 
     if print_scene:
-        click.echo(to_toml(studio_dict(str(scene), **studio_keys)), nl=False)
+        click.echo(to_toml(studio_dict(str(scene), **keys)), nl=False)
         return None
-    return lambda: studio(scene, **studio_keys)
+    return lambda: studio(scene, **keys)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -111,11 +95,7 @@ def main():
               help="Print the effect plan: what is computed per light and object, and which kernel variant runs.")
 @click.option("--turntable", type=click.IntRange(min=1), metavar="N",
               help="N frames orbiting the camera about its target: OUTPUT is .gif (or .mp4).")
-@click.option("--view", callback=_numbers(2), metavar="AZIMUTH,ELEVATION",
-              help="A mesh file's view in degrees from its front (default 35,25).")
-@click.option("--up", type=click.Choice(sorted(UPS)), help="A mesh file's up axis (default +y; +z for CAD files).")
-@click.option("--material", metavar="NAME", help="A material preset for every part of a mesh file.")
-@click.option("--background", callback=_numbers(3), metavar="R,G,B", help="A mesh file's background color.")
+@studio_options
 @click.option("--print-scene", is_flag=True, help="Print the scene generated for a mesh file, as TOML, and stop.")
 def render(scene, output, shading, specular, stepping, size, stats, explain, turntable, view, up, material,
            background, print_scene):
@@ -135,9 +115,8 @@ def render(scene, output, shading, specular, stepping, size, stats, explain, tur
     """
     from scanshade.output import FORMATS, encode, write_atomic
 
-    studio_keys = {key: value for key, value in (("view", view), ("up", up), ("material", material),
-                                                   ("background", background)) if value is not None}
-    load = _scene_loader(scene, studio_keys, print_scene)
+    load = _scene_loader(scene, studio_keys(view=view, up=up, material=material, background=background),
+                         print_scene)
     if load is None:
         return
     if output is None and not explain:

@@ -1,4 +1,4 @@
-"""What every scanshade command shares: the WxH and --stepping options, the one-line error exit."""
+"""What every scanshade command shares: the WxH, --stepping and studio options, the one-line error exit."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import sys
 import click
 
 from scanshade.scene.model import STEPPING_WAYS
+from scanshade.scene.studio import UPS
 
 
 def stepping_option(help_text="Override [render] stepping: how values are carried down edges and across spans."):
@@ -31,3 +32,40 @@ def fail(message: str) -> None:
     """One line on stderr and exit status 2: bad input, never a traceback."""
     click.echo(f"scanshade: error: {message}", err=True)
     sys.exit(2)
+
+
+def _numbers(count: int):
+    """A click callback: `count` comma-separated numbers, as a tuple of floats."""
+    def parse(ctx, param, value):
+        if value is None:
+            return None
+        try:
+            numbers = tuple(float(v) for v in value.split(","))
+        except ValueError:
+            numbers = ()
+        if len(numbers) != count:
+            raise click.BadParameter(f"expected {count} numbers separated by commas, got {value!r}")
+        return numbers
+    return parse
+
+
+STUDIO_KEYS = ("view", "up", "material", "background")
+
+
+def studio_options(command):
+    """--view, --up, --material and --background: how a mesh file's studio scene is made."""
+    options = [
+        click.option("--view", callback=_numbers(2), metavar="AZIMUTH,ELEVATION",
+                     help="A mesh file's view in degrees from its front (default 35,25)."),
+        click.option("--up", type=click.Choice(sorted(UPS)), help="A mesh file's up axis (default +y; +z for CAD files)."),
+        click.option("--material", metavar="NAME", help="A material preset for every part of a mesh file."),
+        click.option("--background", callback=_numbers(3), metavar="R,G,B", help="A mesh file's background color."),
+    ]
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
+def studio_keys(**given) -> dict:
+    """The studio options that were given, for scene/studio.py's studio_dict."""
+    return {key: given[key] for key in STUDIO_KEYS if given.get(key) is not None}

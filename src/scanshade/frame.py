@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scanshade.assets import object_mesh
+from scanshade.assets import file_part_scene, object_mesh
 from scanshade.errors import SceneError
 from scanshade.geometry import transform
 from scanshade.geometry.vertex import object_geometry
@@ -52,9 +52,9 @@ def object_part(obj, index, scene, view, proj) -> Part:
     flip = clockwise != (np.linalg.det(modelview[:3, :3]) < 0)   # the face normal points out of front faces
     eye, clip, normals, face_normals, front = object_geometry(
         mesh.positions, mesh.normals, mesh.faces, modelview, proj, -1.0 if flip else 1.0, clockwise)
-    cull = scene.render.cull
+    cull = object_cull(obj, scene)
     keep = None if cull == "none" else (front if cull == "back" else ~front)
-    two_side = scene.light_model.two_side
+    two_side = object_two_side(obj, scene)
     colors = mesh.colors if (obj.vertex_colors and mesh.colors is not None) else np.zeros((0, 3))
     material = lighting.pack_material(obj.material)
     back_material = lighting.pack_material(obj.back_material or obj.material) if two_side else material
@@ -63,6 +63,16 @@ def object_part(obj, index, scene, view, proj) -> Part:
     return Part(clip=clip, eye=eye, normals=normals, faces=pick(mesh.faces), face_normals=pick(face_normals),
                 back=back, colors=np.ascontiguousarray(colors, dtype=np.float64),
                 material=material, back_material=back_material)
+
+
+def object_cull(obj, scene) -> str:
+    """The faces culled for this object: its file's choice (a glTF part's doubleSided), else the scene's."""
+    return obj.cull if obj.cull is not None else scene.render.cull
+
+
+def object_two_side(obj, scene) -> bool:
+    """Whether this object's back faces are lit as such: its file's choice, else the light model's."""
+    return obj.two_side if obj.two_side is not None else scene.light_model.two_side
 
 
 def scene_parts(scene, view, proj) -> list[Part]:
@@ -176,6 +186,13 @@ def _available_bytes() -> int | None:
         except (OSError, ValueError):
             continue
     return free
+
+
+def drawn_scene(scene):
+    """The scene as its frames draw it: a mesh file's parts as objects of their own where the
+    object asks for its file's materials (assets.file_part_scene), then the fitted camera made
+    concrete (fitted_scene)."""
+    return fitted_scene(file_part_scene(scene))
 
 
 # A fitted camera leaves this much room around the model on its tightest side.

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scanshade.frame import Lighting, check_frame_memory, fitted_scene, scene_parts
+from scanshade.frame import Lighting, check_frame_memory, drawn_scene, scene_parts
 from scanshade.geometry import transform
 from scanshade.plain import draw_filled, draw_lines_mode
 from scanshade.raster import framebuffer
@@ -68,7 +68,7 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     to draw the frame into (and return), instead of a new one.
     """
     stats = stats if stats is not None else RenderStats()
-    scene = fitted_scene(scene)
+    scene = drawn_scene(scene)
     r = scene.render
     if out is None:   # a frame drawn into the caller's array has been drawn at that size before
         check_frame_memory(scene)

@@ -14,18 +14,14 @@ from pathlib import Path
 
 import click
 
-from scanshade.cliutil import fail, parse_size, stepping_option
+from scanshade.cliutil import fail, parse_size, stepping_option, studio_keys, studio_options
 
 from scanshade.errors import SceneError
 
-from .jobs import Batch, BatchError, Job, Summary, cpu_count, overrides, scene_inputs
+from .jobs import Batch, BatchError, Job, Summary, cpu_count, overrides
 
 # The render command's choices (kept here so that this module never imports the CLI's).
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
-
-
-
-
 
 
 def _common(command):
@@ -164,44 +160,34 @@ def sweep(sweep_file, out_dir, size, shading, specular, stepping, jobs, force, s
     _render_all(job_list, out_dir, force, jobs, scheduler, sheet=sheet_labels(plan))
 
 
-def scene_jobs(scenes, out_dir: Path, keys: tuple = ()) -> list[Job]:
-    """One job per scene file, out_dir/STEM.png; a scene that does not load is a failed job.
-
-    keys: the jobs' overrides (jobs.overrides)."""
-    from scanshade.scene.load import load_scene
-
-    taken: dict[str, Path] = {}
-    jobs = []
-    for path in scenes:
-        path = Path(path)
-        output = out_dir / f"{path.stem}.png"
-        if output.name in taken:
-            fail(f"{path}: would overwrite the image of {taken[output.name]} ({output}); "
-                  "scene files of one batch need different names")
-        taken[output.name] = path
-        try:
-            scene = load_scene(path)
-        except SceneError as error:
-            jobs.append(Job(name=str(path), output=output, inputs=(path,), error=str(error)))
-            continue
-        jobs.append(Job(name=str(path), output=output, scene=scene, overrides=keys,
-                        inputs=(path, *scene_inputs(scene))))
-    return jobs
-
-
 @click.command()
-@click.argument("scenes", nargs=-1, required=True, metavar="SCENE...",
-                type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("inputs", nargs=-1, required=True, metavar="INPUT...", type=click.Path(path_type=Path))
 @_common
-def batch(scenes, out_dir, size, shading, specular, stepping, jobs, force, scheduler):
-    """Render many scene files, one image each: OUTPUT/STEM.png.
+@studio_options
+def batch(inputs, out_dir, size, shading, specular, stepping, jobs, force, scheduler, view, up, material, background):
+    """Render many scene files, mesh files and folders of mesh files, one image each.
 
-    A scene that does not load or render is reported with its reason and
-    the others go on.
+    A scene file's image is OUTPUT/STEM.png. A mesh file is drawn in the
+    studio scene of `scanshade render MODEL` (--view, --up, --material and
+    --background as there); a folder is searched for mesh files
+    recursively, and each keeps its path under OUTPUT (models/a/chair.obj
+    -> OUTPUT/a/chair.png; chair.obj.png and chair.glb.png where two
+    would be one). An input that does not load or render is reported with
+    its reason and the others go on; the exit status is then 1.
 
     \b
-    Example:
+    Examples:
       scanshade batch scenes/*.toml -o renders/ --size 320x240
+      scanshade batch models/ -o thumbs/ --size 256x256
     """
-    job_list = scene_jobs(scenes, out_dir, overrides(shading=shading, specular=specular, stepping=stepping, size=size))
+    from .inputs import InputError, batch_jobs
+
+    keys = overrides(shading=shading, specular=specular, stepping=stepping, size=size)
+    try:
+        job_list = batch_jobs(inputs, out_dir, keys, studio_keys(view=view, up=up, material=material,
+                                                                 background=background))
+    except InputError as error:
+        fail(str(error))
+    if not job_list:
+        fail(f"{', '.join(map(str, inputs))}: no scene or mesh files to render")
     _render_all(job_list, out_dir, force, jobs, scheduler)

@@ -72,8 +72,17 @@ def threads_per_worker(workers: int, cores: int | None = None) -> int:
 
 
 def scene_inputs(scene) -> tuple[Path, ...]:
-    """The files besides the scene file that decide its picture: its mesh files."""
-    return tuple(obj.mesh.path for obj in scene.objects if obj.mesh.path is not None)
+    """The files besides the scene file that decide its picture: its mesh files, what they read
+    beside themselves (an .mtl, images, a glTF's buffers), and its textures."""
+    from scanshade.geometry.companions import companion_files
+
+    found = []
+    for obj in scene.objects:
+        if obj.mesh.path is not None and obj.mesh.held is None:
+            found += [obj.mesh.path, *companion_files(obj.mesh.path)]
+        if obj.texture:
+            found.append(Path(obj.texture))
+    return tuple(dict.fromkeys(found))
 
 
 def overrides(**keys) -> tuple:
@@ -228,8 +237,10 @@ def render_task(task: Task, threads: int | None = None) -> tuple[bool, bytes | s
         return False, f"{type(error).__name__}: {error}"
 
 
-def _start_worker(threads: int) -> None:
-    """Pool initializer: the thread count, before Numba loads."""
+def _start_worker(threads: int, warmed=None, mesh_files: bool = False) -> None:
+    """Pool initializer: the thread count, before Numba loads; then the imports every image needs,
+    while the parent warms the kernel cache; then wait until it has (``warmed``, an Event), so
+    that no two processes compile one kernel."""
     import signal
 
     # Ctrl-C is the parent's to handle: it cancels what is queued and keeps what is done.
@@ -237,6 +248,13 @@ def _start_worker(threads: int) -> None:
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     _limit_threads(threads)   # also right when something imported Numba before us
     warnings_as_lines()
+    import scanshade.output  # noqa: F401
+    import scanshade.pipeline  # noqa: F401
+
+    if mesh_files:
+        import trimesh  # noqa: F401
+    if warmed is not None:
+        warmed.wait()
 
 
 def _dask_task(task: Task) -> tuple[bool, bytes | str]:
@@ -276,11 +294,19 @@ def _run_pool(todo: Sequence[Job], workers: int) -> Iterator[Outcome]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    warm(warm_tasks(todo))   # the disk cache is full before any worker starts: workers only load
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_start_worker, initargs=(threads_per_worker(workers),))
+    context = multiprocessing.get_context("spawn")
+    warmed = context.Event()
+    mesh_files = any(obj.mesh.path is not None for job in todo for obj in job.scene.objects)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker,
+                               initargs=(threads_per_worker(workers), warmed, mesh_files))
     try:
+        # The workers start and import while this process fills the disk cache; they render
+        # once it is full, so that they only load the kernels.
         futures = {pool.submit(render_task, job.task()): i for i, job in enumerate(todo)}
+        try:
+            warm(warm_tasks(todo))
+        finally:
+            warmed.set()
         for future in as_completed(futures):
             yield (futures[future], *_future_outcome(future))
     finally:
@@ -376,6 +402,7 @@ class Batch:
     def _finish(self, job: Job, ok: bool, data) -> tuple[bool, str]:
         if ok:
             try:
+                job.output.parent.mkdir(parents=True, exist_ok=True)   # a folder of models keeps its tree
                 write_atomic(job.output, data)
             except OSError as error:
                 ok, data = False, f"cannot write {job.output}: {error.strerror or error}"

@@ -36,9 +36,9 @@ def orbit(eye, target, up, angle_deg: float) -> tuple[float, float, float]:
 
 def frame_scenes(scene, frames: int) -> list:
     """The scene once per frame, the camera moved along its orbit (a fitted camera's, once fitted)."""
-    from scanshade.frame import fitted_scene
+    from scanshade.frame import drawn_scene
 
-    scene = fitted_scene(scene)
+    scene = drawn_scene(scene)
     cam = scene.camera
     return [dataclasses.replace(scene, camera=dataclasses.replace(
                 cam, eye=orbit(cam.eye, cam.target, cam.up, 360.0 * k / frames)))

@@ -30,7 +30,11 @@ Per mode, the attributes are:
 - unlit: [u, v]; the material's diffuse (or the provoking vertex color)
   times the texel.
 An object's opacity is its material's diffuse alpha (the back material's
-on back faces lit as such) times the texel's alpha.
+on back faces lit as such) times the texel's alpha. An object with an
+alpha test (a glTF MASK material) is drawn in the transparent pass: a
+fragment whose alpha passes is composited with alpha 1, one that fails
+with alpha 0, which is glAlphaFunc's picture for the nearest passing
+fragment; such an object casts no shadow.
 """
 
 from __future__ import annotations
@@ -151,8 +155,13 @@ def _object_uvs(obj, index, scene, mesh, texture):
     return np.asarray(mesh.uvs, dtype=np.float64)
 
 
+# The cutoff of a face drawn without an alpha test: every alpha passes.
+NO_ALPHA_TEST = -1.0
+
+
 def _face_arrays(part, index, ctx, texture, obj) -> dict:
     n = len(part.faces)
+    cutoff = ctx.plan.objects[index]["alpha_test"]
     return {
         "material": np.where(part.back, 2 * index + 1, 2 * index).astype(np.int64),
         "back": np.asarray(part.back, np.bool_),
@@ -162,6 +171,7 @@ def _face_arrays(part, index, ctx, texture, obj) -> dict:
                            np.int64),
         "filter": np.full(n, textures.FILTERS[obj.texture_filter], np.int64),
         "alpha": np.where(part.back, part.back_material[M_ALPHA], part.material[M_ALPHA]),
+        "cutoff": np.full(n, NO_ALPHA_TEST if cutoff is None else cutoff),
     }
 
 
@@ -289,6 +299,9 @@ def _shade(ctx, batch: _Batch, attrs, faces, pixels):
     alpha = batch.face["alpha"][faces]
     if ctx.features & TEXTURE:
         alpha = alpha * texel[:, 3]
+    cutoff = batch.face["cutoff"][faces]
+    # The alpha test: a fragment that passes is opaque, one that fails leaves its pixel as it was.
+    alpha = np.where(cutoff == NO_ALPHA_TEST, alpha, (alpha >= cutoff).astype(alpha.dtype))
     return color, alpha
 
 

@@ -1,10 +1,13 @@
 """Mesh files in, and the vertex normals every shading mode needs.
 
-A scene's ``mesh`` may be a file trimesh reads. What OpenGL would be given
-is what the file holds: its vertex normals only when it really stores them
-(trimesh makes up normals on request, which must not pass for the file's),
-its texture coordinates, the image its material names (an OBJ's map_Kd)
-and its vertex colors. Everything else is computed here the way the
+A scene's ``mesh`` may be a file trimesh reads, of one part or many (a
+glTF's nodes, an OBJ's ``usemtl`` groups), each a ``FilePart`` placed by
+its node's transform. What OpenGL would be given is what the file holds:
+its vertex normals only when it really stores them (trimesh makes up
+normals on request, which must not pass for the file's), its texture
+coordinates, the image its material names (an OBJ's map_Kd, a glTF's
+base color texture), its vertex or face colors, and what its material
+says (geometry/file_materials.py). Everything else is computed here the way the
 scene format says: smooth normals that stay faceted
 across edges sharper than ``crease_angle``, or face normals everywhere for
 ``smooth = false``.
@@ -19,12 +22,14 @@ import logging
 import math
 import warnings
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 from scanshade.errors import ScanshadeWarning, SceneError
+from scanshade.geometry.file_materials import Look, part_look, to_display
 from scanshade.geometry.mesh import Mesh
 
 # Where no face says which way a vertex faces (only zero-area faces meet
@@ -98,11 +103,18 @@ def _trimesh_log_as_warnings(label: str):
         warnings.warn(f"{label}: {line}", ScanshadeWarning, stacklevel=3)
 
 
-def load_mesh_file(path, *, source: str, table: str) -> Mesh:
-    """The triangles of a mesh file, with what the file says of its vertices.
+@dataclass(frozen=True)
+class FilePart:
+    """One drawable part of a mesh file: a glTF node's mesh, an OBJ's ``usemtl`` group, one body."""
 
-    normals, uvs and colors are None unless the file has them for every
-    part (a scene file's parts are concatenated with their transforms).
+    mesh: Mesh                # placed by the node's transform
+    name: str                 # the node's (or the group's) name
+    look: Look | None         # what the file's material says of it, or None: it gives none
+
+
+def load_mesh_parts(path, *, source: str, table: str) -> tuple[FilePart, ...]:
+    """The parts of a mesh file, each with its own vertex data and material.
+
     Any problem is a SceneError on key ``mesh`` of ``table`` in ``source``.
     """
     label = str(path)
@@ -123,22 +135,72 @@ def load_mesh_file(path, *, source: str, table: str) -> Mesh:
     except Exception as error:  # trimesh's loaders raise whatever their parser does
         raise fail(f"cannot be read as a mesh ({type(error).__name__}: {error})") from None
 
-    parts = [_part_arrays(geometry, transform, label) for geometry, transform in _triangle_parts(loaded)]
-    parts = [part for part in parts if part["faces"].shape[0] > 0]
-    if not parts:
-        raise fail("has no faces (expected a triangle mesh)")
-    total = sum(part["faces"].shape[0] for part in parts)
-    if total > MAX_MESH_TRIANGLES:
-        raise fail(_too_many(total))
-    mesh = _join_parts(parts)
+    parts = trimesh_parts(loaded, label)
+    message = check_parts(parts)
+    if message:
+        raise fail(message)
+    return parts
 
-    if not np.all(np.isfinite(mesh.positions)):
-        raise fail("has vertex coordinates that are NaN or infinite")
-    if mesh.faces.min() < 0 or mesh.faces.max() >= mesh.n_vertices:
-        raise fail(f"has faces that index vertices outside 0..{mesh.n_vertices - 1}")
-    if mesh.normals is not None:
-        mesh = _with(mesh, normals=repair_normals(mesh.positions, mesh.faces, mesh.normals))
-    return mesh
+
+def trimesh_parts(loaded, label: str) -> tuple[FilePart, ...]:
+    """The parts of what trimesh loaded (a Trimesh or a Scene), named `label` in warnings; those
+    with faces only."""
+    parts = [_file_part(geometry, transform, name, label) for name, geometry, transform in _triangle_parts(loaded)]
+    return tuple(part for part in parts if part.mesh.n_faces > 0)
+
+
+def check_parts(parts) -> str | None:
+    """What makes these parts undrawable, in a few words, or None."""
+    if not parts:
+        return "has no faces (expected a triangle mesh)"
+    total = sum(part.mesh.n_faces for part in parts)
+    if total > MAX_MESH_TRIANGLES:
+        return _too_many(total)
+    for part in parts:
+        mesh = part.mesh
+        if not np.all(np.isfinite(mesh.positions)):
+            return "has vertex coordinates that are NaN or infinite"
+        if mesh.faces.min() < 0 or mesh.faces.max() >= mesh.n_vertices:
+            return f"has faces that index vertices outside 0..{mesh.n_vertices - 1}"
+    return None
+
+
+def load_mesh_file(path, *, source: str, table: str) -> Mesh:
+    """The triangles of a mesh file as one mesh (join_parts of load_mesh_parts)."""
+    return join_parts(load_mesh_parts(path, source=source, table=table), label=str(path))
+
+
+def join_parts(parts, *, label: str = "") -> Mesh:
+    """A file's parts as one mesh, each placed by its transform.
+
+    normals, uvs and colors are kept only where every part has them; the
+    texture only where every part has texture coordinates and one image,
+    which then covers them all (else the file is drawn untextured, with a
+    warning: each part's own texture needs ``file_materials = true``).
+    """
+    meshes = [part.mesh for part in parts]
+    offsets = np.cumsum([0] + [mesh.n_vertices for mesh in meshes[:-1]])
+
+    def every(key):
+        arrays = [getattr(mesh, key) for mesh in meshes]
+        return None if any(a is None for a in arrays) else np.concatenate(arrays)
+
+    uvs = every("uvs")
+    images = [mesh.image for mesh in meshes if mesh.image is not None]
+    image = images[0] if images else None
+    if image is not None and (uvs is None or len(images) < len(meshes)
+                              or any(other is not image and not np.array_equal(other, image) for other in images)):
+        warnings.warn(f"{label}: its parts have different textures, or some none; drawn untextured "
+                      "(file_materials = true draws each part with its own)", ScanshadeWarning, stacklevel=3)
+        image = None
+    return Mesh(
+        positions=np.concatenate([mesh.positions for mesh in meshes]),
+        faces=np.concatenate([mesh.faces + offset for mesh, offset in zip(meshes, offsets)]),
+        normals=every("normals"),
+        uvs=uvs,
+        colors=every("colors"),
+        image=image,
+    )
 
 
 def prepare_mesh(
@@ -381,24 +443,24 @@ def _front_sign(front_face: str) -> float:
 
 
 def _triangle_parts(loaded):
-    """(Trimesh, 4x4 transform) pairs of what trimesh.load returned."""
+    """(name, Trimesh, 4x4 transform) of each triangle part of what trimesh.load returned."""
     import trimesh
 
     if isinstance(loaded, trimesh.Trimesh):
-        return [(loaded, np.eye(4))]
+        return [("mesh", loaded, np.eye(4))]
     if isinstance(loaded, trimesh.Scene):
         parts = []
         for node in loaded.graph.nodes_geometry:
             transform, geometry_name = loaded.graph[node]
             geometry = loaded.geometry.get(geometry_name)
             if isinstance(geometry, trimesh.Trimesh):
-                parts.append((geometry, np.asarray(transform, dtype=np.float64)))
+                parts.append((str(node), geometry, np.asarray(transform, dtype=np.float64)))
         return parts
     return []  # point clouds, paths: nothing to shade
 
 
-def _part_arrays(geometry, transform: np.ndarray, label: str) -> dict:
-    """Positions, faces and the file's own vertex data of one part, placed.
+def _file_part(geometry, transform: np.ndarray, name: str, label: str) -> FilePart:
+    """Positions, faces, the file's own vertex data and the material of one part, placed.
 
     Must run before anything asks trimesh for vertex_normals: it computes
     them on request and caches them where loaded ones are kept.
@@ -424,14 +486,28 @@ def _part_arrays(geometry, transform: np.ndarray, label: str) -> dict:
             normals = normals @ np.linalg.inv(linear)  # rows times the inverse: the inverse transpose
         if np.linalg.det(linear) < 0.0:
             faces = faces[:, [1, 0, 2]]  # a mirroring placement turns front faces around
-    return {
-        "positions": positions,
-        "faces": faces,
-        "normals": normals,
-        "uvs": _file_uvs(geometry.visual, n),
-        "colors": _file_colors(geometry.visual, n),
-        "image": _file_image(geometry.visual, label),
-    }
+    visual = geometry.visual
+    look = part_look(visual, name)
+    image = _file_image(visual, label)
+    if image is not None and look is not None and look.alpha_mode == "OPAQUE":
+        image = image.copy()
+        image[..., 3] = 1.0   # glTF's OPAQUE: the texture's alpha is not used
+    mesh = Mesh(positions=positions, faces=faces, normals=normals, uvs=_file_uvs(visual, n),
+                colors=_file_colors(visual, n, look), image=image)
+    face_colors = _file_face_colors(visual, len(faces))
+    if face_colors is not None:   # a color per face: the face gets corners of its own
+        mesh = _unshared(mesh, face_colors)
+    if mesh.normals is not None:
+        mesh = _with(mesh, normals=repair_normals(mesh.positions, mesh.faces, mesh.normals))
+    return FilePart(mesh=mesh, name=name, look=look)
+
+
+def _unshared(mesh: Mesh, face_colors: np.ndarray) -> Mesh:
+    corners = mesh.faces.reshape(-1)
+    pick = lambda a: None if a is None else a[corners]   # noqa: E731
+    return Mesh(positions=mesh.positions[corners], faces=np.arange(len(corners), dtype=np.int64).reshape(-1, 3),
+                normals=pick(mesh.normals), uvs=pick(mesh.uvs), colors=np.repeat(face_colors, 3, axis=0),
+                image=mesh.image)
 
 
 def _file_uvs(visual, n_vertices: int):
@@ -475,31 +551,41 @@ def _file_image(visual, label: str):
         return None
 
 
-def _file_colors(visual, n_vertices: int):
-    if getattr(visual, "kind", None) != "vertex":
+def _file_colors(visual, n_vertices: int, look):
+    """The part's vertex colors in 0..1 as the equation takes them: a glTF's COLOR_0 (kept by trimesh
+    beside a material) converted from linear, and scaled as its material says; None without them."""
+    kind = getattr(visual, "kind", None)
+    if kind == "vertex":
+        colors = visual.vertex_colors
+    elif kind == "texture":
+        colors = (getattr(visual, "vertex_attributes", None) or {}).get("color")
+    else:
         return None
-    colors = np.asarray(visual.vertex_colors)
-    if colors.ndim != 2 or colors.shape[0] != n_vertices or colors.shape[1] < 3:
+    colors = _unit_colors(colors, n_vertices)
+    if colors is None or look is None:
+        return colors
+    if look.linear_colors:
+        colors = to_display(colors)
+    return colors * np.asarray(look.color_scale)
+
+
+def _file_face_colors(visual, n_faces: int):
+    if getattr(visual, "kind", None) != "face":
         return None
-    return colors[:, :3].astype(np.float64) / 255.0
+    return _unit_colors(visual.face_colors, n_faces)
 
 
-def _join_parts(parts: list[dict]) -> Mesh:
-    offsets = np.cumsum([0] + [part["positions"].shape[0] for part in parts[:-1]])
-
-    def every(key):
-        if any(part[key] is None for part in parts):
-            return None
-        return np.concatenate([part[key] for part in parts])
-
-    return Mesh(
-        positions=np.concatenate([part["positions"] for part in parts]),
-        faces=np.concatenate([part["faces"] + offset for part, offset in zip(parts, offsets)]),
-        normals=every("normals"),
-        uvs=every("uvs"),
-        colors=every("colors"),
-        image=next((part["image"] for part in parts if part["image"] is not None), None),
-    )
+def _unit_colors(colors, n: int):
+    """RGB in 0..1 of n rows of bytes, 16-bit integers or floats; None if the shape is not that."""
+    if colors is None:
+        return None
+    colors = np.asarray(colors)
+    if colors.ndim != 2 or colors.shape[0] != n or colors.shape[1] < 3:
+        return None
+    rgb = colors[:, :3]
+    if rgb.dtype.kind in "ui":
+        return rgb.astype(np.float64) / float(np.iinfo(rgb.dtype).max)
+    return np.clip(np.nan_to_num(rgb.astype(np.float64)), 0.0, 1.0)
 
 
 def _with(mesh: Mesh, **changes) -> Mesh:

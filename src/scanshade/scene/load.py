@@ -380,6 +380,7 @@ _OBJECT = {
     "vertex_colors": _boolean,
     "texture": _texture,
     "texture_filter": _choice("nearest", "bilinear", "trilinear"),
+    "file_materials": _boolean,
 }
 
 _TABLES = ("render", "camera", "light_model", "light", "object")

@@ -91,6 +91,11 @@ class MeshSource:
     primitive: str | None = "sphere"  # a built-in primitive's name, or None for a file
     params: tuple[tuple[str, float | int], ...] = ()  # the primitive's parameters, all filled in
     path: Path | None = None          # a mesh file, resolved against the scene's folder
+    part: int | None = None           # one part of the file (assets.file_part_scene), or None: all joined
+    # A model given in memory (a trimesh object: assets.held_source): its parts, and a number that
+    # tells it from every other such model (the parts themselves are not compared).
+    held: tuple | None = field(default=None, compare=False, repr=False)
+    token: int | None = None
 
     def param(self, name: str):
         return dict(self.params)[name]
@@ -110,6 +115,12 @@ class Object:
     vertex_colors: bool = False
     texture: str = ""                 # the image file, absolute, or "" for none
     texture_filter: str = "trilinear"
+    file_materials: bool = False      # each part of a mesh file drawn with its file's material
+    # Set only for one part of a file drawn with its file's material (assets.file_part_scene);
+    # None keeps the scene's [render] cull and [light_model] two_side, and draws without an alpha test.
+    cull: str | None = None
+    two_side: bool | None = None
+    alpha_cutoff: float | None = None  # glAlphaFunc(GL_GEQUAL, cutoff): a glTF MASK material
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,9 @@ builds the TOML document a user could have written (--print-scene prints
 it), and the loader reads it like any other. The model is framed by a
 fitted camera ([camera] fit) from a three-quarter view, lit by three
 lights fixed to the camera (a key, a fill and a dim rim), so that every
-view reads the same way, in Phong on a dark neutral background, with the
-file's own vertex colors and texture where it has them.
+view reads the same way, in Phong on a dark neutral background. Each part
+of the file is drawn with its own material, texture, colors and alpha
+(file_materials = true); a part the file gives no material is NEUTRAL.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from .model import Scene
 VIEW = (35.0, 25.0)                 # azimuth and elevation in degrees, from the model's front
 BACKGROUND = (0.16, 0.16, 0.17)
 SIZE = (640, 480)
+# The material of a part its file gives none: a light grey with a soft highlight.
+NEUTRAL = {"diffuse": [0.7, 0.7, 0.7], "specular": [0.25, 0.25, 0.25], "shininess": 32.0}
 UPS = {"+x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0),
        "+z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0)}
 # Directional lights in eye space (x right, y up, z toward the viewer).
@@ -34,8 +37,11 @@ def studio_dict(model: str, *, view=VIEW, up: str = "+y", material: str | None =
                 background=BACKGROUND, size=SIZE, shading: str = "phong") -> dict:
     """The studio scene for mesh file `model` (a path as given: relative paths are the caller's)."""
     obj = {"mesh": str(model), "vertex_colors": True}
-    if material is not None:
+    if material is not None:   # one material for every part
         obj["material"] = material
+    else:
+        obj["material"] = dict(NEUTRAL)
+        obj["file_materials"] = True
     return {
         "render": {"width": size[0], "height": size[1], "shading": shading, "background": list(background)},
         "camera": {"fit": True, "azimuth": float(view[0]), "elevation": float(view[1]), "up": list(UPS[up]),

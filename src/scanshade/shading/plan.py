@@ -103,14 +103,22 @@ def object_facts(obj, index, scene) -> dict:
 
         texture = object_texture(obj, index, scene)
     alphas = [obj.material.alpha]
-    if scene.light_model.two_side and obj.back_material is not None:
+    if _two_side(obj, scene) and obj.back_material is not None:
         alphas.append(obj.back_material.alpha)
     texel_alpha = texture.min_alpha if texture is not None else 1.0
+    least = min(min(alphas), texel_alpha)
+    # An alpha test that every fragment passes changes nothing: such an object stays opaque.
+    tested = obj.alpha_cutoff is not None and least < obj.alpha_cutoff
     return {
         "texture": texture,
         "alpha": min(alphas),
-        "transparent": min(alphas) < 1.0 or texel_alpha < 1.0,
+        "transparent": tested or (obj.alpha_cutoff is None and least < 1.0),
+        "alpha_test": obj.alpha_cutoff if tested else None,
     }
+
+
+def _two_side(obj, scene) -> bool:
+    return obj.two_side if obj.two_side is not None else scene.light_model.two_side
 
 
 def scene_effects(scene, objects=None) -> int:
@@ -128,7 +136,7 @@ def scene_effects(scene, objects=None) -> int:
 def _materials(scene):
     for obj in scene.objects:
         yield obj.material
-        if scene.light_model.two_side and obj.back_material is not None:
+        if _two_side(obj, scene) and obj.back_material is not None:
             yield obj.back_material
 
 
@@ -233,7 +241,9 @@ def _object_effects(facts, obj) -> str:
     texture = facts["texture"]
     if texture is not None:
         parts.append(f"texture {texture.label} {texture.width}x{texture.height} ({obj.texture_filter})")
-    if facts["transparent"]:
+    if facts["alpha_test"] is not None:
+        parts.append(f"alpha test (drawn where alpha >= {facts['alpha_test']:g}, glAlphaFunc GL_GEQUAL)")
+    elif facts["transparent"]:
         parts.append(f"blended (opacity {facts['alpha']:g}" + (", texel alpha" if texture is not None
                                                                and texture.min_alpha < 1.0 else "") + ")")
     return "".join(f", {p}" for p in parts)
@@ -249,6 +259,9 @@ _STEPPING = {
 
 def explain(scene) -> str:
     """The plan as text: what is computed, per light and per object, and which variant runs."""
+    from scanshade.assets import file_part_scene   # opens a mesh file only when one is named
+
+    scene = file_part_scene(scene)
     plan = make_plan(scene)
     r = scene.render
     lines = [f"mode: {r.shading}" + (f" ({r.interpolation} interpolation)" if r.shading in ("gouraud", "phong") else "")]
@@ -273,8 +286,10 @@ def explain(scene) -> str:
     if not scene.lights:
         lines.append("lights: none (color = emission + global ambient)")
     for i, obj in enumerate(scene.objects):
-        mesh = obj.mesh.primitive or obj.mesh.path.name
-        sides = "two-sided" if plan.two_sided else "one-sided"
+        mesh = obj.mesh.primitive or obj.mesh.path.name + (f" part {obj.mesh.part}" if obj.mesh.part is not None else "")
+        sides = "two-sided" if _two_side(obj, scene) else "one-sided"
+        if obj.cull not in (None, scene.render.cull):
+            sides += f", {obj.cull} faces culled" if obj.cull != "none" else ", none culled"
         lines.append(f"object {i}: {mesh}, material {obj.material.name}, {sides}, "
                      f"{'smooth' if obj.smooth else 'faceted'} normals"
                      + (", vertex colors" if obj.vertex_colors else "") + _object_effects(plan.objects[i], obj))
