@@ -2,7 +2,14 @@
 
     python benchmarks/bench_models_f3d.py [--count 25] [--size 256x256] [--rounds 5]
 
-Needs f3d and Xvfb (Debian: apt install f3d xvfb). The models are made
+Needs f3d and Xvfb (Debian: apt install f3d xvfb). scanshade runs as a
+user installs it: `pip install .` into a virtual environment of its own
+(benchmarks/.venv-install, made on the first run, the package
+reinstalled from this checkout on each), which has scanshade's
+dependencies and nothing else. It also runs from the interpreter that
+runs this script, whose test extras bring SciPy: trimesh imports SciPy
+when it is there, about 0.6 s more for every worker process, and the
+table shows that case too. The models are made
 here, with trimesh's exporters, from the built-in primitives: OBJ, PLY
 (some with vertex colors), STL and GLB (some of several parts with
 their own materials), from about a thousand to about 130,000
@@ -90,8 +97,21 @@ def _run(command, env=None) -> float:
     return time.perf_counter() - start
 
 
-def _scanshade_round(models: Path, out: Path, size: str) -> float:
-    return _run([sys.executable, "-m", "scanshade", "batch", str(models), "-o", str(out), "--size", size, "--force"])
+def _scanshade_round(python: str, models: Path, out: Path, size: str) -> float:
+    return _run([python, "-m", "scanshade", "batch", str(models), "-o", str(out), "--size", size, "--force"])
+
+
+def _installed_python() -> str:
+    """The python of a virtual environment with scanshade installed as `pip install .` does it."""
+    checkout = Path(__file__).resolve().parents[1]
+    venv = checkout / "benchmarks" / ".venv-install"
+    python = venv / "bin" / "python"
+    if not python.exists():
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+        subprocess.run([str(python), "-m", "pip", "install", "--quiet", str(checkout)], check=True)
+    subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", "--force-reinstall", str(checkout)],
+                   check=True)
+    return str(python)
 
 
 def _f3d_round(files, out: Path, size: str, display: str) -> float:
@@ -129,37 +149,41 @@ def main() -> None:
         files = make_models(models, args.count)
         triangles = sum(_mesh(*_SHAPES[k % len(_SHAPES)][:2]).faces.shape[0] * (2 if _SHAPES[k % len(_SHAPES)][3] == "parts" else 1)
                         for k in range(args.count))
+        programs = {"scanshade": _installed_python(), "scanshade+scipy": sys.executable}
         display = ":97"
         xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "1280x1024x24"],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             time.sleep(1.0)
-            _scanshade_round(models, thumbs, args.size)      # kernels compiled or loaded into the cache
+            for python in programs.values():   # kernels compiled, or loaded, into each one's cache
+                _scanshade_round(python, models, thumbs, args.size)
+                _scanshade_round(python, models, thumbs, args.size)
             _f3d_round(files[:1], f3d_out, args.size, display)
             rows = []
+            names = [*programs, "f3d"]
             for k in range(args.rounds):
-                first, second = (("scanshade", "f3d") if k % 2 == 0 else ("f3d", "scanshade"))
                 times = {}
-                for name in (first, second):
-                    times[name] = (_scanshade_round(models, thumbs, args.size) if name == "scanshade"
-                                   else _f3d_round(files, f3d_out, args.size, display))
+                for name in names[k % 3:] + names[:k % 3]:   # each program first in turn
+                    times[name] = (_f3d_round(files, f3d_out, args.size, display) if name == "f3d"
+                                   else _scanshade_round(programs[name], models, thumbs, args.size))
                 rows.append(times)
-                print(f"round {k + 1}: scanshade {times['scanshade']:.2f} s, f3d {times['f3d']:.2f} s, "
-                      f"ratio {times['scanshade'] / times['f3d']:.3f}", flush=True)
+                print(f"round {k + 1}: " + ", ".join(f"{n} {times[n]:.2f} s" for n in names)
+                      + f"; ratio {times['scanshade'] / times['f3d']:.3f}", flush=True)
         finally:
             xvfb.terminate()
             xvfb.wait()
-    ours = statistics.median(r["scanshade"] for r in rows)
-    theirs = statistics.median(r["f3d"] for r in rows)
-    ratios = [r["scanshade"] / r["f3d"] for r in rows]
     print(f"\n{args.count} models, {triangles:,} triangles, {args.size}; {_machine()}")
-    print(f"| program | median of {args.rounds} rounds | per file |")
-    print("|---|---|---|")
-    print(f"| scanshade batch (one command, pool start included) | {ours:.2f} s | {1e3 * ours / args.count:.0f} ms |")
-    print(f"| f3d, one process per file, one Xvfb | {theirs:.2f} s | {1e3 * theirs / args.count:.0f} ms |")
-    print(f"ratio scanshade / f3d: median {statistics.median(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f} "
-          "(the goal: at most 0.25)")
-
+    print(f"| program | median of {args.rounds} rounds | per file | ratio to f3d, median (range) |")
+    print("|---|---|---|---|")
+    labels = {"scanshade": "scanshade batch, as installed (pool start included)",
+              "scanshade+scipy": "scanshade batch, SciPy installed beside it",
+              "f3d": "f3d, one process per file, one Xvfb"}
+    for name in names:
+        median = statistics.median(r[name] for r in rows)
+        ratios = [r[name] / r["f3d"] for r in rows]
+        print(f"| {labels[name]} | {median:.2f} s | {1e3 * median / args.count:.0f} ms | "
+              f"{statistics.median(ratios):.3f} ({min(ratios):.3f}-{max(ratios):.3f}) |")
+    print("the goal: scanshade at most 0.25 of f3d's time")
 
 if __name__ == "__main__":
     main()

@@ -22,10 +22,14 @@ def to_uint8(image: np.ndarray) -> np.ndarray:
 
 
 def _encode_png(image: np.ndarray) -> bytes:
-    import imageio.v3 as iio
+    import io
 
+    from PIL import Image   # directly: imageio's plugin machinery costs each process 70 ms at its first image
+
+    buffer = io.BytesIO()
     # Pillow writes no sRGB/gAMA chunk unless asked: the values stay linear.
-    return iio.imwrite("<bytes>", to_uint8(image), extension=".png")
+    Image.fromarray(to_uint8(image)).save(buffer, format="PNG")
+    return buffer.getvalue()
 
 
 def encode(image: np.ndarray, suffix: str) -> bytes:

@@ -22,19 +22,22 @@ Engines, picked by ``Batch.run``:
   more threads than cores;
 - a Dask distributed scheduler address: the same tasks on a cluster.
 
-Before fanning out the parent renders a miniature (8x8 pixels, a few
-triangles) of every distinct lighting setup in the batch, which compiles
-each kernel variant the batch needs into Numba's on-disk cache; workers
-then load the kernels instead of compiling them: once each, not once per
-image.
+While the workers start, the parent renders a miniature (8x8 pixels, a
+few triangles) of every distinct lighting setup in the batch, which
+compiles each kernel variant the batch needs into Numba's on-disk cache;
+workers wait for it, then load the kernels instead of compiling them: once
+each, not once per image. A warm-up that finds the cache as an earlier
+one of the same miniatures left it is skipped (warmth.py).
 """
 
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import hashlib
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -209,10 +212,20 @@ def warm_tasks(jobs: Sequence[Job]) -> list[Task]:
     return list(tasks.values())
 
 
-def warm(tasks: Sequence[Task]) -> None:
-    """Render the miniatures: every kernel they need is compiled, or loaded from the disk cache."""
+def warm(tasks: Sequence[Task]) -> bool:
+    """Render the miniatures: every kernel they need is compiled, or loaded from the disk cache.
+
+    Skipped when an earlier warm-up of the same miniatures left the cache as it is now
+    (warmth.py); returns whether it rendered.
+    """
+    from .warmth import known_warm, remember_warm
+
+    if not tasks or known_warm(tasks):
+        return False
     for task in tasks:
         render_task(task)
+    remember_warm(tasks)
+    return True
 
 
 def _limit_threads(threads: int) -> None:
@@ -251,10 +264,19 @@ def _start_worker(threads: int, warmed=None, mesh_files: bool = False) -> None:
     import scanshade.output  # noqa: F401
     import scanshade.pipeline  # noqa: F401
 
+    # Registered after Numba's own handlers, so it runs first: a worker writes no file, and the
+    # interpreter's teardown with Numba loaded (0.2 to 0.3 s) would only delay the batch's end.
+    atexit.register(_end_worker)
     if mesh_files:
         import trimesh  # noqa: F401
     if warmed is not None:
         warmed.wait()
+
+
+def _end_worker() -> None:
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _dask_task(task: Task) -> tuple[bool, bytes | str]:
@@ -294,24 +316,41 @@ def _run_pool(todo: Sequence[Job], workers: int) -> Iterator[Outcome]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
+    from .warmth import known_warm
+
     context = multiprocessing.get_context("spawn")
-    warmed = context.Event()
+    miniatures = warm_tasks(todo)
+    warmed = None if known_warm(miniatures) else context.Event()
     mesh_files = any(obj.mesh.path is not None for job in todo for obj in job.scene.objects)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker,
                                initargs=(threads_per_worker(workers), warmed, mesh_files))
     try:
         # The workers start and import while this process fills the disk cache; they render
-        # once it is full, so that they only load the kernels.
-        futures = {pool.submit(render_task, job.task()): i for i, job in enumerate(todo)}
-        try:
-            warm(warm_tasks(todo))
-        finally:
-            warmed.set()
+        # once it is full, so that they only load the kernels. The largest inputs go first, so
+        # that no long image is left for the end while the other workers wait.
+        order = sorted(range(len(todo)), key=lambda i: -_input_bytes(todo[i]))
+        futures = {pool.submit(render_task, todo[i].task()): i for i in order}
+        if warmed is not None:
+            try:
+                warm(miniatures)
+            finally:
+                warmed.set()
         for future in as_completed(futures):
             yield (futures[future], *_future_outcome(future))
     finally:
         # Also on Ctrl-C or an early close: queued images are dropped, not rendered.
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _input_bytes(job: Job) -> int:
+    """The size of a job's input files: how long its image takes, roughly."""
+    total = 0
+    for path in job.inputs:
+        try:
+            total += Path(path).stat().st_size
+        except OSError:
+            pass
+    return total
 
 
 def _connect(address: str):
