@@ -12,12 +12,13 @@ from __future__ import annotations
 import dataclasses
 import functools
 import itertools
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from scanshade.errors import SceneError
+from scanshade.errors import MeshFileError, SceneError
 from scanshade.scene.images import read_image
 
 
@@ -88,6 +89,8 @@ def _file_parts(path, stamp, scene_file, index):
     try:
         return _read_parts(path, stamp)
     except SceneError as error:
+        if os.path.abspath(scene_file) == str(path):   # a studio scene: the file is all the user gave
+            raise MeshFileError(scene_file, error.message.removeprefix(f"{path}: ")) from None
         raise SceneError(scene_file, f"object.{index}", error.key, error.message) from None
 
 

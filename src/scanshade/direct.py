@@ -26,6 +26,7 @@ def studio(model, **keys):
     with nothing to draw a ValueError.
     """
     from scanshade.scene import studio as scenes
+    from scanshade.scene.load import scene_from_dict
 
     if isinstance(model, (str, Path)):
         return scenes.studio(model, **keys)
@@ -33,7 +34,7 @@ def studio(model, **keys):
 
     name = type(model).__name__
     source = held_source(model, name)
-    scene = scenes.studio("sphere", **keys)   # a stand-in mesh, replaced by the model
+    scene = scene_from_dict(scenes.studio_dict("sphere", **keys), name, Path.cwd())   # the mesh a stand-in
     obj = dataclasses.replace(scene.objects[0], mesh=source)
     return dataclasses.replace(scene, objects=(obj,), path=Path(f"<{name}>"))
 

@@ -34,6 +34,17 @@ class SceneError(ScanshadeError):
         return f"{self.file}: {where}: {self.message}"
 
 
+class MeshFileError(SceneError):
+    """A mesh file drawn on its own (`scanshade render MODEL`) that cannot be drawn: one line that
+    names the file as it was given, with no scene table to name."""
+
+    def __init__(self, file: str, message: str):
+        super().__init__(file, "", "mesh", message)
+
+    def __str__(self) -> str:
+        return f"{self.file}: {self.message}"
+
+
 class ScanshadeWarning(UserWarning):
     """Input drawn otherwise than it asks (a mesh file's texture that cannot be read, say): one line
     naming the file; the CLI prints it as ``scanshade: warning: ...``."""

@@ -100,3 +100,21 @@ def test_stepping_is_an_override_of_the_batch_and_part_of_what_is_up_to_date(tmp
     assert np.array_equal(read_png(out / "gold.png"), expected)
     same = cli("batch", good[0], "-o", out, "--jobs", "1", "--stepping", "incremental-float32")
     assert "0 done, 1 skipped" in same.stdout
+
+
+def test_a_worker_ends_without_the_interpreters_teardown(tmp_path):
+    # A handler registered before the worker's set-up, as Numba's are, is never reached.
+    marker = tmp_path / "teardown-ran"
+    worker = get_context("spawn").Process(target=_worker_then_exit, args=(str(marker),))
+    worker.start()
+    worker.join(60)
+    assert worker.exitcode == 0
+    assert not marker.exists()
+
+
+def _worker_then_exit(marker: str) -> None:
+    import atexit
+    from pathlib import Path
+
+    atexit.register(Path(marker).write_text, "ran")
+    _start_worker(1)

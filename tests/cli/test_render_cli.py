@@ -448,8 +448,10 @@ def test_a_mesh_file_that_cannot_be_read_is_one_line(tmp_path, monkeypatch):
     Path("broken.obj").write_text("this is not a mesh\n")
     assert_refused(run("render", "broken.obj", "-o", "out.png"), "broken.obj", "no faces")
     assert_refused(run("render", "missing.glb", "-o", "out.png"), "missing.glb", "No such file")
-    Path("notes.xyz").write_text("1 2 3\n")
-    assert_refused(run("render", "notes.xyz", "-o", "out.png"), "notes.xyz", ".gltf")
+    Path("notes.abc").write_text("1 2 3\n")
+    assert_refused(run("render", "notes.abc", "-o", "out.png"), "notes.abc: not a mesh file", ".gltf")
+    Path("points.xyz").write_text("1 2 3\n4 5 6\n")   # a point cloud trimesh reads
+    assert_refused(run("render", "points.xyz", "-o", "out.png"), "points.xyz: has no faces")
 
 
 def test_studio_options_are_for_mesh_files_only(tmp_path):

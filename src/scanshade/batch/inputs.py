@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from scanshade.errors import SceneError
-from scanshade.scene.load import MESH_EXTENSIONS
+from scanshade.scene.load import MESH_EXTENSIONS, is_mesh_file
 
 from .jobs import Job, scene_inputs
 
@@ -45,7 +45,7 @@ def gather(paths) -> list[Input]:
         if path.is_dir():
             found += [Input(file, path, True) for file in _mesh_files(path)]
             continue
-        model = path.suffix.lower() in MESH_EXTENSIONS
+        model = is_mesh_file(path)
         if not model and path.suffix.lower() != ".toml":
             raise InputError(f"{path}: expected a scene file (.toml), a mesh file ({' '.join(MESH_EXTENSIONS)}) "
                              "or a folder")

@@ -254,11 +254,26 @@ def _mesh(value, where) -> MeshSource:
         return _primitive_table(value, where.into())
     if isinstance(value, str) and value in _PRIMITIVES:
         return _primitive(value, {})
-    if isinstance(value, str) and Path(value).suffix.lower() in MESH_EXTENSIONS:
+    if isinstance(value, str) and is_mesh_file(value):
         return MeshSource(primitive=None, path=_mesh_file(value, where))
     raise where.error(
         f"expected a built-in primitive ({', '.join(PRIMITIVES)}), a mesh file "
         f"({' '.join(MESH_EXTENSIONS)}) or a primitive table, got {_show(value)}{_hint(value, PRIMITIVES)}")
+
+
+def is_mesh_file(name) -> bool:
+    """Whether a file of this name is a mesh file: one of MESH_EXTENSIONS, or another format this
+    install of trimesh reads meshes from (it is asked only for a name that is neither)."""
+    suffix = Path(name).suffix.lower()
+    if suffix in MESH_EXTENSIONS:
+        return True
+    if not suffix or suffix == ".toml":
+        return False
+    try:
+        from trimesh.exchange.load import mesh_formats
+    except ImportError:
+        return False
+    return suffix[1:] in mesh_formats()
 
 
 def _primitive(name: str, given: dict) -> MeshSource:

@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .load import scene_from_dict
+from ..errors import MeshFileError, SceneError
+from .load import MESH_EXTENSIONS, is_mesh_file, scene_from_dict
 from .model import Scene
 
 VIEW = (35.0, 25.0)                 # azimuth and elevation in degrees, from the model's front
@@ -56,8 +57,18 @@ def studio(model, **keys) -> Scene:
     """The studio scene of mesh file `model`, loaded (keys: studio_dict's); relative to the current folder.
 
         >>> scanshade.render(scanshade.studio("bunny.obj"))
+
+    A file that is no mesh file, or cannot be opened, is a MeshFileError naming only it.
     """
-    return scene_from_dict(studio_dict(str(model), **keys), str(model), Path.cwd())
+    if not is_mesh_file(model):
+        raise MeshFileError(str(model), f"not a mesh file (expected {' '.join(MESH_EXTENSIONS)}, or another "
+                                        "format trimesh reads meshes from)")
+    try:
+        return scene_from_dict(studio_dict(str(model), **keys), str(model), Path.cwd())
+    except SceneError as error:
+        if (error.table, error.key) != ("object.0", "mesh"):
+            raise
+        raise MeshFileError(str(model), error.message) from None
 
 
 def to_toml(data: dict) -> str:
