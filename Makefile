@@ -41,3 +41,4 @@ test-reference: $(STAMP)
 gallery: $(STAMP)
 	$(BIN)/python docs/gallery/make_gallery.py > docs/gallery/table.md
 	$(BIN)/python -m scanshade render scenes/teapot.toml -o docs/gallery/teapot.png
+	$(BIN)/python -m scanshade render scenes/models/sample.glb -o docs/gallery/gltf_sample.png

@@ -263,3 +263,19 @@ def test_a_picture_shows_in_a_notebook_as_the_png_the_writer_makes(tmp_path):
 def test_a_trimesh_object_with_nothing_to_draw_is_named(tmp_path):
     with pytest.raises(ValueError, match="Trimesh: has no faces"):
         scanshade.studio(trimesh.Trimesh(np.zeros((3, 3)), np.zeros((0, 3), dtype=np.int64)))
+
+
+def test_the_gltf_sample_has_a_part_of_each_kind():
+    from pathlib import Path
+
+    from scanshade.shading.plan import explain
+
+    sample = Path(__file__).resolve().parents[2] / "scenes" / "models" / "sample.glb"
+    text = explain(scanshade.studio(sample, size=(64, 48)))
+    parts = [line for line in text.splitlines() if line.startswith("object ")]
+    assert len(parts) == 6
+    assert sum("alpha test (drawn where alpha >= 0.5" in p for p in parts) == 1
+    assert sum("blended (opacity 0.34902)" in p for p in parts) == 1
+    assert sum("texture" in p for p in parts) == 2
+    assert sum("two-sided" in p for p in parts) == 1   # the leaf; the others cull their back faces
+    assert scanshade.render(scanshade.studio(sample, size=(64, 48))).max() > 0.5
