@@ -12,7 +12,7 @@ from pathlib import Path
 
 import click
 
-from scanshade.cliutil import fail, parse_size, stepping_option, studio_keys, studio_options
+from scanshade.cliutil import fail, parse_size, sampling_options, stepping_option, studio_keys, studio_options
 
 from scanshade import __version__
 from scanshade.errors import SceneError, warnings_as_lines
@@ -89,6 +89,7 @@ def main():
 @click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading.")
 @click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular.")
 @stepping_option()
+@sampling_options
 @click.option("--size", callback=parse_size, metavar="WxH", help="Override width and height, e.g. 1920x1080.")
 @click.option("--stats", is_flag=True, help="Print where the time went and what was drawn.")
 @click.option("--explain", is_flag=True,
@@ -97,8 +98,8 @@ def main():
               help="N frames orbiting the camera about its target: OUTPUT is .gif (or .mp4).")
 @studio_options
 @click.option("--print-scene", is_flag=True, help="Print the scene generated for a mesh file, as TOML, and stop.")
-def render(scene, output, shading, specular, stepping, size, stats, explain, turntable, view, up, material,
-           background, print_scene):
+def render(scene, output, shading, specular, stepping, samples, alpha, size, stats, explain, turntable, view, up,
+           material, background, print_scene):
     """Render SCENE (a TOML file, or a mesh file in a generated studio scene) to OUTPUT.
 
     Without SCENE, renders the built-in teapot program scene. A mesh file
@@ -121,7 +122,8 @@ def render(scene, output, shading, specular, stepping, size, stats, explain, tur
         return
     if output is None and not explain:
         raise click.UsageError("Missing option '-o' / '--output' (or give --explain alone to print the plan).")
-    overrides = {"shading": shading, "specular": specular, "stepping": stepping, "size": size}
+    overrides = {"shading": shading, "specular": specular, "stepping": stepping, "size": size, "samples": samples,
+                 "alpha": alpha}
     if explain:
         _explain(load, overrides)
         if output is None:
@@ -129,6 +131,8 @@ def render(scene, output, shading, specular, stepping, size, stats, explain, tur
     if turntable is not None:
         from scanshade.batch.turntable import turntable_command
 
+        if alpha:
+            raise click.UsageError("--alpha is for a PNG or .npy frame, not a turntable")
         turntable_command(load, output, turntable, stats=stats, **overrides)
         return
     suffix = output.suffix.lower()
@@ -145,7 +149,7 @@ def render(scene, output, shading, specular, stepping, size, stats, explain, tur
         frame_stats = RenderStats()
         image = render_scene(loaded, stats=frame_stats, **overrides)
         t2 = time.perf_counter()
-        write_atomic(output, encode(image, suffix))
+        write_atomic(output, encode(image, suffix, loaded.render.background))
         t3 = time.perf_counter()
     except SceneError as error:
         fail(str(error))

@@ -6,13 +6,26 @@ import sys
 
 import click
 
-from scanshade.scene.model import STEPPING_WAYS
+from scanshade.scene.model import SAMPLE_COUNTS, STEPPING_WAYS
 from scanshade.scene.studio import UPS
 
 
 def stepping_option(help_text="Override [render] stepping: how values are carried down edges and across spans."):
     """The --stepping option of render, batch, sweep and materials."""
     return click.option("--stepping", type=click.Choice(STEPPING_WAYS), help=help_text)
+
+
+def _samples(ctx, param, value):
+    return None if value is None else int(value)
+
+
+def sampling_options(command):
+    """--samples N and --alpha: multisampling and the coverage alpha ([render] samples, alpha)."""
+    command = click.option("--alpha", is_flag=True, default=None,
+                           help="Add the covered fraction of each pixel: an RGBA PNG (straight alpha, the background "
+                                "taken out) or an (H, W, 4) .npy.")(command)
+    return click.option("--samples", type=click.Choice([str(n) for n in SAMPLE_COUNTS]), callback=_samples,
+                        help="Override [render] samples: multisampling, samples per pixel.")(command)
 
 
 def parse_size(ctx, param, value):

@@ -42,19 +42,20 @@ def studio(model, **keys):
 class Picture:
     """A frame that a notebook shows: ``_repr_png_`` is the PNG `scanshade render` would write."""
 
-    def __init__(self, image: np.ndarray):
-        self.image = image   # (height, width, 3) float32, row 0 at the top, as render returns it
+    def __init__(self, image: np.ndarray, background=(0.0, 0.0, 0.0)):
+        self.image = image   # (height, width, 3 or 4) float32, row 0 at the top, as render returns it
+        self.background = background   # what a PNG of a frame with alpha takes out (output.py)
 
     def _repr_png_(self) -> bytes:
         from scanshade.output import encode
 
-        return encode(self.image, ".png")
+        return encode(self.image, ".png", self.background)
 
     def save(self, path) -> None:
         """Write it as PNG or .npy by the suffix, atomically (output.py: save)."""
         from scanshade.output import save
 
-        save(self.image, path)
+        save(self.image, path, self.background)
 
     def __array__(self, dtype=None, copy=None):
         return self.image if dtype is None else self.image.astype(dtype)
@@ -67,13 +68,14 @@ class Picture:
 def picture(model, **options) -> Picture:
     """Render a loaded scene, or a model in its studio scene, as a Picture.
 
-    options: render's (shading, specular, stepping, size) and, for a model, studio's keys.
+    options: render's (shading, specular, stepping, size, samples, alpha) and, for a model, studio's keys.
     """
     from scanshade.pipeline import render
     from scanshade.scene.model import Scene
 
-    render_keys = {k: options.pop(k) for k in ("shading", "specular", "stepping", "size") if k in options}
-    scene = model if isinstance(model, Scene) else studio(model, **options)
+    render_keys = {k: options.pop(k) for k in ("shading", "specular", "stepping", "size", "samples", "alpha")
+                   if k in options}
     if options and isinstance(model, Scene):
         raise TypeError(f"unexpected options for a loaded scene: {', '.join(options)}")
-    return Picture(render(scene, **render_keys))
+    scene = model if isinstance(model, Scene) else studio(model, **options)
+    return Picture(render(scene, **render_keys), scene.render.background)

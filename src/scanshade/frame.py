@@ -147,6 +147,8 @@ def cleared_frame(scene) -> np.ndarray:
 # What a pixel of a frame holds at most while it is drawn: depth and id (8 bytes), up to eight
 # float32 attributes (32), the float32 color (12) and the shading's own rows (12).
 FRAME_BYTES_PER_PIXEL = 64
+# A sample of a band's multisample buffers: depth, id and a float32 color.
+SAMPLE_BYTES = 20
 
 
 def check_frame_memory(scene) -> None:
@@ -154,6 +156,10 @@ def check_frame_memory(scene) -> None:
     available to this process (physical memory, or the cgroup's limit where there is one)."""
     r = scene.render
     need = r.width * r.height * FRAME_BYTES_PER_PIXEL
+    if r.samples > 1:   # a lane's band-local samples (raster/multisample.py), one set a thread
+        from numba import get_num_threads
+
+        need += get_num_threads() * 16 * r.width * r.samples * SAMPLE_BYTES
     available = _available_bytes()
     if available is not None and need > available:
         raise SceneError(scene.source, "render", "width",

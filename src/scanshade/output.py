@@ -1,5 +1,12 @@
 """Writing frames: PNG (8-bit RGB, linear values, no sRGB chunk) or .npy (float32).
 
+A frame with a coverage alpha ((height, width, 4): [render] alpha) is an
+8-bit RGBA PNG with straight alpha, the background taken out of the
+color: a pixel of coverage a over background b shows c = a f + (1 - a) b,
+so its PNG color is f = (c - (1 - a) b) / a (0 where a = 0), as a
+compositor expects. Its .npy is the frame as it is: RGB with the
+background, A beside it.
+
 Every write goes to a temporary file in the destination's folder and is
 renamed over the destination only when complete, so a failed render or an
 interrupted write never destroys an existing file.
@@ -21,18 +28,30 @@ def to_uint8(image: np.ndarray) -> np.ndarray:
     return np.floor(np.clip(image, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
-def _encode_png(image: np.ndarray) -> bytes:
+def straight_alpha(image: np.ndarray, background) -> np.ndarray:
+    """A (height, width, 4) frame's color with the background taken out: (c - (1 - a) b) / a."""
+    alpha = image[..., 3:4].astype(np.float64)
+    back = np.clip(np.asarray(background, dtype=np.float64), 0.0, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        color = np.where(alpha > 0.0, (image[..., :3] - (1.0 - alpha) * back) / alpha, 0.0)
+    return np.concatenate([color, alpha], axis=2).astype(np.float32)
+
+
+def _encode_png(image: np.ndarray, background) -> bytes:
     import io
 
     from PIL import Image   # directly: imageio's plugin machinery costs each process 70 ms at its first image
 
+    if image.shape[-1] == 4:
+        image = straight_alpha(image, background)
     buffer = io.BytesIO()
     # Pillow writes no sRGB/gAMA chunk unless asked: the values stay linear.
     Image.fromarray(to_uint8(image)).save(buffer, format="PNG")
     return buffer.getvalue()
 
 
-def encode(image: np.ndarray, suffix: str) -> bytes:
+def encode(image: np.ndarray, suffix: str, background=(0.0, 0.0, 0.0)) -> bytes:
+    """A frame's bytes as a .png or .npy file; background: what a PNG of a frame with alpha takes out."""
     if suffix == ".npy":
         import io
 
@@ -40,7 +59,7 @@ def encode(image: np.ndarray, suffix: str) -> bytes:
         np.save(buffer, np.asarray(image, dtype=np.float32))
         return buffer.getvalue()
     if suffix == ".png":
-        return _encode_png(image)
+        return _encode_png(image, background)
     raise ValueError(f"unknown output format {suffix!r}: expected one of {', '.join(FORMATS)}")
 
 
@@ -68,6 +87,6 @@ def write_atomic(path: str | os.PathLike, data: bytes) -> None:
         raise
 
 
-def save(image: np.ndarray, path: str | os.PathLike) -> None:
+def save(image: np.ndarray, path: str | os.PathLike, background=(0.0, 0.0, 0.0)) -> None:
     """Save a frame by the path's suffix (.png or .npy), atomically."""
-    write_atomic(path, encode(image, Path(path).suffix.lower()))
+    write_atomic(path, encode(image, Path(path).suffix.lower(), background))

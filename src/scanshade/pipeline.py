@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from scanshade.errors import SceneError
 from scanshade.frame import Lighting, check_frame_memory, drawn_scene, scene_parts
 from scanshade.geometry import transform
 from scanshade.plain import draw_filled, draw_lines_mode
@@ -41,7 +42,7 @@ class RenderStats:
         return now
 
 
-def _filled(mode, parts, scene, view, features, stats, color):
+def _filled(mode, parts, scene, view, features, stats, color, cover):
     """The filled modes, drawn into color (image rows); or, with effects, a new frame in window rows.
 
     Returns (frame, image_rows).
@@ -52,11 +53,34 @@ def _filled(mode, parts, scene, view, features, stats, color):
         from scanshade.effects.passes import render_effects, wants_effects
 
         if wants_effects(mode, lighting.features):
+            _refuse(scene, "shadows, textures or transparency", samples=scene.render.samples > 1,
+                    alpha=scene.render.alpha)
             stats.add("shade", t)
             return render_effects(mode, parts, lighting, stats), False
         lighting.features &= ~plan.EFFECTS   # none this mode draws: the plain kernels, as without them
     stats.add("shade", t)
-    return draw_filled(mode, parts, lighting, stats, color), True
+    return draw_filled(mode, parts, lighting, stats, color, cover), True
+
+
+# What multisampling and the coverage alpha draw: the rest is refused, in one line, not drawn otherwise.
+MULTISAMPLED = ("flat", "gouraud", "unlit")
+
+
+def _refuse(scene, what, *, samples, alpha):
+    if samples:
+        raise SceneError(scene.source, "render", "samples",
+                         f"samples = {scene.render.samples} is not drawn with {what}: multisampled frames are "
+                         f"{', '.join(MULTISAMPLED)}, without shadows, textures or transparency")
+    if alpha:
+        raise SceneError(scene.source, "render", "alpha",
+                         f"alpha = true is not drawn with {what}: the coverage alpha is for the filled modes "
+                         "without shadows, textures or transparency")
+
+
+def _check_modes(scene):
+    r = scene.render
+    if r.shading in LINE_MODES or (r.shading not in MULTISAMPLED and r.samples > 1):
+        _refuse(scene, f"shading = {r.shading!r}", samples=r.samples > 1, alpha=r.alpha and r.shading in LINE_MODES)
 
 
 def render_frame(scene, stats: RenderStats | None = None, features: int | None = None,
@@ -70,9 +94,13 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     stats = stats if stats is not None else RenderStats()
     scene = drawn_scene(scene)
     r = scene.render
+    _check_modes(scene)
     if out is None:   # a frame drawn into the caller's array has been drawn at that size before
         check_frame_memory(scene)
-    target = framebuffer.color_target(r.height, r.width, out)
+    target = framebuffer.color_target(r.height, r.width, out, channels=4 if r.alpha else 3)
+    # with alpha the color is drawn on its own and set beside the coverage at the end
+    color_target = np.empty((r.height, r.width, 3), np.float32) if r.alpha else target
+    cover = np.empty((r.height, r.width), np.float32) if r.alpha else None
     t = time.perf_counter()
     view, proj = transform.camera_matrices(scene.camera, r.width, r.height)
     parts = scene_parts(scene, view, proj)
@@ -81,33 +109,40 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     if mode in LINE_MODES:
         color, image_rows = draw_lines_mode(mode, parts, scene, stats), False
     else:
-        color, image_rows = _filled(mode, parts, scene, view, features, stats, target)
+        color, image_rows = _filled(mode, parts, scene, view, features, stats, color_target, cover)
     if not image_rows:
-        framebuffer.flip_rows(color, target)
+        framebuffer.flip_rows(color, color_target)
+    if r.alpha:   # the coverage beside the color: (height, width, 4)
+        target[..., :3] = color_target
+        target[..., 3] = cover
     return target
 
 
-def with_overrides(scene, *, shading=None, specular=None, stepping=None, size=None):
-    """The scene with [render] keys replaced (the CLI's --shading, --specular, --stepping, --size).
+def with_overrides(scene, *, shading=None, specular=None, stepping=None, size=None, samples=None, alpha=None):
+    """The scene with [render] keys replaced (the CLI's --shading, --specular, --stepping, --size,
+    --samples, --alpha).
 
     None keeps the scene's own value; size is (width, height).
     """
-    changes = {key: value for key, value in (("shading", shading), ("specular", specular), ("stepping", stepping))
+    changes = {key: value for key, value in (("shading", shading), ("specular", specular), ("stepping", stepping),
+                                             ("samples", samples), ("alpha", alpha))
                if value is not None}
     if size is not None:
         changes["width"], changes["height"] = size
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **changes)) if changes else scene
 
 
-def render(scene, *, shading=None, specular=None, stepping=None, size=None, stats: RenderStats | None = None,
-           features: int | None = None, out: np.ndarray | None = None) -> np.ndarray:
-    """Render a scene (from :func:`scanshade.load_scene`) to a (height, width, 3) float32 array.
+def render(scene, *, shading=None, specular=None, stepping=None, size=None, samples=None, alpha=None,
+           stats: RenderStats | None = None, features: int | None = None, out: np.ndarray | None = None) -> np.ndarray:
+    """Render a scene (from :func:`scanshade.load_scene`) to a (height, width, 3) float32 array, or
+    (height, width, 4) with [render] alpha: the covered fraction of each pixel beside its color.
 
-    ``shading``, ``specular``, ``stepping`` and ``size=(width, height)``
-    override the scene's [render] keys. Pass a :class:`RenderStats` to
+    ``shading``, ``specular``, ``stepping``, ``size=(width, height)``,
+    ``samples`` and ``alpha`` override the scene's [render] keys. Pass a :class:`RenderStats` to
     learn where the time went, and ``out`` (a C-contiguous float32 array
     of the frame's shape) to draw into it and save allocating a frame: a
     loop over frames then reuses one buffer, as an OpenGL framebuffer is.
     """
-    scene = with_overrides(scene, shading=shading, specular=specular, stepping=stepping, size=size)
+    scene = with_overrides(scene, shading=shading, specular=specular, stepping=stepping, size=size, samples=samples,
+                           alpha=alpha)
     return render_frame(scene, stats, features, out)

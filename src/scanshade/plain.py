@@ -109,29 +109,68 @@ def _shade_phong(parts, lighting, attr_buf, id_buf, color, stats):
     return color
 
 
-def draw_filled(mode, parts, lighting, stats, color):
-    """A filled mode (flat, gouraud, phong, unlit) without effects, drawn into color (image rows)."""
+def draw_filled(mode, parts, lighting, stats, color, cover=None):
+    """A filled mode (flat, gouraud, phong, unlit) without effects, drawn into color (image rows);
+    cover, when given ((height, width) float32, image rows), gets each pixel's covered fraction."""
     scene = lighting.scene
+    if scene.render.samples > 1:
+        return _draw_multisampled(mode, parts, lighting, stats, color, cover)
     t = time.perf_counter()
     perspective = scene.render.interpolation == "perspective"
     if mode == "gouraud":   # the attribute buffer is the frame: interpolated colors over the background
         items = [gouraud_vertices(p, lighting) for p in parts]
         stats.add("shade", t)
-        fill(items, scene, stats, perspective=perspective, attr_buf=color, clear_attrs=background_rgb(scene))
-        return color
-    if mode == "phong":
+        _, _, id_buf = fill(items, scene, stats, perspective=perspective, attr_buf=color,
+                            clear_attrs=background_rgb(scene))
+    elif mode == "phong":
         items = [(p.clip, _phong_attributes(p), p.faces) for p in parts]
         stats.add("shade", t)
         _, attr_buf, id_buf = fill(items, scene, stats, perspective=perspective, clear_attrs=None, planar=True)
-        return _shade_phong(parts, lighting, attr_buf, id_buf, color, stats)
-    colors = [_flat_colors(p, lighting) if mode == "flat" else unlit_colors(p) for p in parts]
-    face_colors = np.vstack(colors) if colors else np.zeros((0, 3))
-    items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
-    t = stats.add("shade", t)
-    _, _, id_buf = fill(items, scene, stats, perspective=perspective)
+        _shade_phong(parts, lighting, attr_buf, id_buf, color, stats)
+    else:
+        colors = [_flat_colors(p, lighting) if mode == "flat" else unlit_colors(p) for p in parts]
+        face_colors = np.vstack(colors) if colors else np.zeros((0, 3))
+        items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+        t = stats.add("shade", t)
+        _, _, id_buf = fill(items, scene, stats, perspective=perspective)
+        t = time.perf_counter()
+        paint_faces(id_buf, np.ascontiguousarray(face_colors, dtype=np.float32), background_rgb(scene), color)
+        stats.add("shade", t)
+    if cover is not None:
+        np.greater_equal(id_buf, 0, out=cover, casting="unsafe")   # one sample: a pixel is covered or not
+    return color
+
+
+def _face_color_vertices(part: Part, face_colors: np.ndarray):
+    """(clip, colors, faces) with each face's corners its own, in its one color (flat, unlit)."""
+    corners = part.faces.reshape(-1)
+    return part.clip[corners], np.repeat(face_colors, 3, axis=0), np.arange(len(corners)).reshape(-1, 3)
+
+
+def _draw_multisampled(mode, parts, lighting, stats, color, cover):
+    """flat, gouraud and unlit multisampled (raster/multisample.py): each pixel the mean of its
+    samples, each sample the color of the primitive that covers and wins it, at the pixel's center."""
+    from scanshade.raster.multisample import rasterize_ms
+
+    scene = lighting.scene
+    r = scene.render
     t = time.perf_counter()
-    paint_faces(id_buf, np.ascontiguousarray(face_colors, dtype=np.float32), background_rgb(scene), color)
-    stats.add("shade", t)
+    if mode == "gouraud":
+        items = [gouraud_vertices(p, lighting) for p in parts]
+    else:
+        items = [_face_color_vertices(p, _flat_colors(p, lighting) if mode == "flat" else unlit_colors(p))
+                 for p in parts]
+    t = stats.add("shade", t)
+    pos, colors, faces = _concat(items)
+    stats.triangles += len(faces)
+    pos, colors, tris, src = clip_triangles(pos, colors, faces, r.width, r.height)
+    xs, ys, zs, iws = window(pos, r.width, r.height)
+    stats.clipped_triangles += len(tris)
+    t = stats.add("geometry", t)
+    stats.fragments += rasterize_ms(xs, ys, zs, iws, colors, tris, src.astype(np.int32), samples=r.samples,
+                                    color=color, background=background_rgb(scene), cover=cover,
+                                    perspective=r.interpolation == "perspective", stepping=r.stepping)
+    stats.add("raster", t)
     return color
 
 

@@ -99,7 +99,7 @@ def test_binning_lists_every_triangle_per_band_in_submission_order(n_tris):
     height = 100
     ys = snap(rng.uniform(-20.0, 120.0, 300))
     tris = rng.integers(0, 300, (n_tris, 3)).astype(np.int64)
-    band_start, band_tris = bin_triangles(as_input(ys, np.int64), as_input(tris, np.int64), height)   # as rasterize
+    band_start, band_tris = bin_triangles(as_input(ys, np.int64), as_input(tris, np.int64), height, 0, 0)   # as rasterize
     expected = reference_bins(ys, tris, height)
     assert len(band_start) == len(expected) + 1
     for b, want in enumerate(expected):

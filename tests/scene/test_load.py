@@ -454,3 +454,7 @@ def test_scene_notes_document_the_added_keys_with_their_defaults(tmp_path):
         assert getattr(scene.light_model, key) == value, key
     for key, value in documented["light"][0].items():
         assert getattr(scene.lights[0], key) == value, key
+    for key, value in documented["render"].items():
+        assert getattr(scene.render, key) == value, key
+    for key, value in documented["object"][0].items():
+        assert getattr(scene.objects[0], key) == value, key

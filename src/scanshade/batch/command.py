@@ -14,7 +14,7 @@ from pathlib import Path
 
 import click
 
-from scanshade.cliutil import fail, parse_size, stepping_option, studio_keys, studio_options
+from scanshade.cliutil import fail, parse_size, sampling_options, stepping_option, studio_keys, studio_options
 
 from scanshade.errors import SceneError
 
@@ -34,6 +34,7 @@ def _common(command):
         click.option("--shading", type=click.Choice(SHADING_MODES), help="Override [render] shading."),
         click.option("--specular", type=click.Choice(("blinn", "phong")), help="Override [render] specular."),
         stepping_option(),
+        sampling_options,
         click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
                      help=f"Worker processes (default: one per core, here {cpu_count()})."),
         click.option("--force", is_flag=True, help="Render every image, even those up to date."),
@@ -112,7 +113,7 @@ def _render_all(job_list: list[Job], out_dir: Path, force: bool, jobs: int | Non
 @_common
 @click.option("--materials", "extra", type=click.Path(dir_okay=False, path_type=Path),
               help="A TOML file of [material.NAME] tables to show after the presets.")
-def materials(out_dir, size, shading, specular, stepping, jobs, force, scheduler, extra):
+def materials(out_dir, size, shading, specular, stepping, samples, alpha, jobs, force, scheduler, extra):
     """Render every material of the table on a sphere, and a labeled contact sheet.
 
     One PNG per material (NAME.png), in the table's order, then any user
@@ -128,7 +129,8 @@ def materials(out_dir, size, shading, specular, stepping, jobs, force, scheduler
 
     try:
         job_list = material_jobs(out_dir, extra=extra, size=size or (256, 256),
-                                 shading=shading or "phong", specular=specular, stepping=stepping)
+                                 shading=shading or "phong", specular=specular, stepping=stepping,
+                                 samples=samples, alpha=alpha)
     except SceneError as error:
         fail(str(error))
     _render_all(job_list, out_dir, force, jobs, scheduler,
@@ -138,7 +140,7 @@ def materials(out_dir, size, shading, specular, stepping, jobs, force, scheduler
 @click.command()
 @click.argument("sweep_file", metavar="SWEEP.toml", type=click.Path(dir_okay=False, path_type=Path))
 @_common
-def sweep(sweep_file, out_dir, size, shading, specular, stepping, jobs, force, scheduler):
+def sweep(sweep_file, out_dir, size, shading, specular, stepping, samples, alpha, jobs, force, scheduler):
     """Render a base scene at every point of a parameter grid, and a contact sheet.
 
     SWEEP.toml names a base scene ([base] scene = "file.toml", or an inline
@@ -156,7 +158,8 @@ def sweep(sweep_file, out_dir, size, shading, specular, stepping, jobs, force, s
         plan = load_sweep(sweep_file)
     except SceneError as error:
         fail(str(error))
-    job_list = sweep_jobs(plan, out_dir, overrides(shading=shading, specular=specular, stepping=stepping, size=size))
+    job_list = sweep_jobs(plan, out_dir, overrides(shading=shading, specular=specular, stepping=stepping, size=size,
+                                                   samples=samples, alpha=alpha))
     _render_all(job_list, out_dir, force, jobs, scheduler, sheet=sheet_labels(plan))
 
 
@@ -164,7 +167,8 @@ def sweep(sweep_file, out_dir, size, shading, specular, stepping, jobs, force, s
 @click.argument("inputs", nargs=-1, required=True, metavar="INPUT...", type=click.Path(path_type=Path))
 @_common
 @studio_options
-def batch(inputs, out_dir, size, shading, specular, stepping, jobs, force, scheduler, view, up, material, background):
+def batch(inputs, out_dir, size, shading, specular, stepping, samples, alpha, jobs, force, scheduler, view, up,
+          material, background):
     """Render many scene files, mesh files and folders of mesh files, one image each.
 
     A scene file's image is OUTPUT/STEM.png. A mesh file is drawn in the
@@ -182,7 +186,7 @@ def batch(inputs, out_dir, size, shading, specular, stepping, jobs, force, sched
     """
     from .inputs import InputError, batch_jobs
 
-    keys = overrides(shading=shading, specular=specular, stepping=stepping, size=size)
+    keys = overrides(shading=shading, specular=specular, stepping=stepping, size=size, samples=samples, alpha=alpha)
     try:
         job_list = batch_jobs(inputs, out_dir, keys, studio_keys(view=view, up=up, material=material,
                                                                  background=background))

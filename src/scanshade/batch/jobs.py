@@ -243,7 +243,7 @@ def render_task(task: Task, threads: int | None = None) -> tuple[bool, bytes | s
         from scanshade.pipeline import render
 
         image = render(task.scene, **dict(task.overrides))
-        return True, encode(image, task.suffix)
+        return True, encode(image, task.suffix, task.scene.render.background)
     except ScanshadeError as error:
         return False, str(error)
     except Exception as error:   # a worker reports, it does not die: the others go on

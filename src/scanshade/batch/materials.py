@@ -41,7 +41,7 @@ STAGE = {
 }
 
 
-def stage(material, *, size=None, shading=None, specular=None, stepping=None) -> dict:
+def stage(material, *, size=None, shading=None, specular=None, stepping=None, samples=None, alpha=None) -> dict:
     """The scene (as a TOML dict) of one material on the standard sphere."""
     data = copy.deepcopy(STAGE)
     data["object"][0]["material"] = copy.deepcopy(material)
@@ -51,8 +51,9 @@ def stage(material, *, size=None, shading=None, specular=None, stepping=None) ->
         data["render"]["shading"] = shading
     if specular is not None:
         data["render"]["specular"] = specular
-    if stepping is not None:
-        data["render"]["stepping"] = stepping
+    for key, value in (("stepping", stepping), ("samples", samples), ("alpha", alpha)):
+        if value is not None:
+            data["render"][key] = value
     return data
 
 
@@ -105,7 +106,7 @@ def read_materials(path: str | Path) -> dict[str, dict]:
 
 
 def material_jobs(out_dir: Path, *, extra: str | Path | None = None, size=(256, 256),
-                  shading="phong", specular=None, stepping=None) -> list[Job]:
+                  shading="phong", specular=None, stepping=None, samples=None, alpha=None) -> list[Job]:
     """One job per preset, in the table's order, then one per user material."""
     materials: dict[str, object] = {name: name for name in PRESETS}
     inputs: tuple[Path, ...] = ()
@@ -114,7 +115,8 @@ def material_jobs(out_dir: Path, *, extra: str | Path | None = None, size=(256, 
         inputs = (Path(extra),)
     jobs = []
     for name, material in materials.items():
-        data = stage(material, size=size, shading=shading, specular=specular, stepping=stepping)
+        data = stage(material, size=size, shading=shading, specular=specular, stepping=stepping, samples=samples,
+                     alpha=alpha)
         scene = scene_from_dict(data, f"<material {name}>", Path("."))
         jobs.append(Job(name=name, output=Path(out_dir) / f"{name}.png", scene=scene,
                         inputs=inputs if name not in PRESETS else ()))

@@ -47,7 +47,7 @@ def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspe
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     xs, ys, ids = as_input(xs, np.int64), as_input(ys, np.int64), as_input(ids, np.int32)
     zs, iws = as_input(zs, np.float64), as_input(iws, np.float64)
-    band_start, band_tris = bin_triangles(ys, tris, height)
+    band_start, band_tris = bin_triangles(ys, tris, height, 0, 0)
     list_bands, anchored = list_kernel(stepping)
     counts = np.zeros(height * width, np.int64)
     k_attr = attrs.shape[1]

@@ -94,6 +94,29 @@ def edge_start(xa, ya, xb, yb, row):
 
 
 @njit(cache=True, inline="always")
+def sample_edge_start(xa, ya, xb, yb, row, ox, oy):
+    """edge_start for one sample of each pixel, at (ox, oy) in 1/256 px from the pixel's corner:
+    q is the first pixel of `row` whose sample lies at or right of the edge, by the same exact
+    rule as a center's (edge_start is this with ox = oy = HALF)."""
+    dx = xb - xa
+    dy = yb - ya
+    d = SUBPIXEL * dy
+    n = xa * dy + (row * SUBPIXEL + oy - ya) * dx - ox * dy
+    q = ceil_div(n, d)
+    e = q * d - n
+    step = SUBPIXEL * dx
+    step_q = step // d
+    step_r = step - step_q * d
+    return q, e, step_q, step_r, d
+
+
+@njit(cache=True, inline="always")
+def sample_first_row(y_fixed, oy):
+    """The lowest row whose sample at height oy (1/256 px above the pixel's bottom) lies at or above y_fixed."""
+    return ceil_div(y_fixed - oy, SUBPIXEL)
+
+
+@njit(cache=True, inline="always")
 def edge_step(q, e, step_q, step_r, d):
     """The same edge one scanline up: x_left(y + 1) from x_left(y), exactly."""
     if step_r > e:
@@ -119,8 +142,9 @@ def sort_by_y(xs, ys, a, b, c):
 
 
 @njit(cache=True, inline="always")
-def row_range(ys, a, b, c):
-    """Rows [first, end) whose centers triangle (a, b, c) spans, unclamped."""
-    y_min = min(ys[a], ys[b], ys[c])
-    y_max = max(ys[a], ys[b], ys[c])
+def row_range(ys, a, b, c, below, above):
+    """Rows [first, end) whose centers triangle (a, b, c) spans, unclamped; with below and above
+    (1/256 px) the rows of a triangle that much taller, as samples off the centers need."""
+    y_min = min(ys[a], ys[b], ys[c]) - below
+    y_max = max(ys[a], ys[b], ys[c]) + above
     return first_row(y_min), first_row(y_max)

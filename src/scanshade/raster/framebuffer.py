@@ -27,13 +27,14 @@ def scratch(slot: str, shape: tuple, dtype) -> np.ndarray:
     return buf
 
 
-def color_target(height: int, width: int, out=None) -> np.ndarray:
-    """The (height, width, 3) float32 array a frame ends in: `out` when given, else a new one."""
+def color_target(height: int, width: int, out=None, channels: int = 3) -> np.ndarray:
+    """The (height, width, channels) float32 array a frame ends in: `out` when given, else a new one."""
+    shape = (height, width, channels)
     if out is None:
-        return np.empty((height, width, 3), np.float32)
-    if (not isinstance(out, np.ndarray) or out.shape != (height, width, 3) or out.dtype != np.float32
+        return np.empty(shape, np.float32)
+    if (not isinstance(out, np.ndarray) or out.shape != shape or out.dtype != np.float32
             or not out.flags.c_contiguous or not out.flags.writeable):
-        raise ValueError(f"out must be a writable C-contiguous float32 array of shape {(height, width, 3)}")
+        raise ValueError(f"out must be a writable C-contiguous float32 array of shape {shape}")
     return out
 
 

@@ -119,9 +119,10 @@ _BIN_CHUNK = 4096   # triangles binned per parallel task: a fixed size, so the l
 
 
 @njit(cache=True, inline="always")
-def _band_range(ys, tris, t, height):
-    """Bands [first, end) whose rows triangle t's row range meets on screen (empty when none)."""
-    r0, r1 = row_range(ys, tris[t, 0], tris[t, 1], tris[t, 2])
+def _band_range(ys, tris, t, height, below, above):
+    """Bands [first, end) whose rows triangle t's row range meets on screen (empty when none); the
+    range taken `below` and `above` (1/256 px) wider, for samples off the pixel centers."""
+    r0, r1 = row_range(ys, tris[t, 0], tris[t, 1], tris[t, 2], below, above)
     r0, r1 = max(r0, 0), min(r1, height)
     if r0 >= r1:
         return 0, 0
@@ -129,8 +130,9 @@ def _band_range(ys, tris, t, height):
 
 
 @njit(cache=True, parallel=True)
-def bin_triangles(ys, tris, height):
-    """Triangles per band, as CSR (band_start, band_tris), in submission order.
+def bin_triangles(ys, tris, height, below, above):
+    """Triangles per band, as CSR (band_start, band_tris), in submission order. below and above
+    widen each triangle's rows (raster/multisample.py: its samples lie off the centers).
 
     Chunks of _BIN_CHUNK triangles count and then write their entries in
     parallel; a chunk's entries for a band go after those of every earlier
@@ -142,7 +144,7 @@ def bin_triangles(ys, tris, height):
     counts = np.zeros((n_chunks, n_bands), np.int64)
     for c in prange(n_chunks):
         for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
-            b0, b1 = _band_range(ys, tris, t, height)
+            b0, b1 = _band_range(ys, tris, t, height, below, above)
             for b in range(b0, b1):
                 counts[c, b] += 1
     band_start = np.zeros(n_bands + 1, np.int64)
@@ -157,7 +159,7 @@ def bin_triangles(ys, tris, height):
     band_tris = np.empty(total, np.int64)
     for c in prange(n_chunks):
         for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
-            b0, b1 = _band_range(ys, tris, t, height)
+            b0, b1 = _band_range(ys, tris, t, height, below, above)
             for b in range(b0, b1):
                 band_tris[counts[c, b]] = t
                 counts[c, b] += 1
@@ -559,7 +561,7 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     id_buf = np.empty((height, width), np.int32) if id_buf is None else id_buf
     xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
-    band_start, band_tris = bin_triangles(ys, tris, height)
+    band_start, band_tris = bin_triangles(ys, tris, height, 0, 0)
     args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
             float(offset_factor), bool(perspective), bool(image_rows), bool(planar))
     buffers = (band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf,

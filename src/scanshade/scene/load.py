@@ -28,7 +28,7 @@ from typing import Any, Callable
 
 from ..errors import SceneError
 from .materials import PRESETS
-from .model import STEPPING_WAYS, Camera, Light, LightModel, Material, MeshSource, Object, Render, Scene
+from .model import SAMPLE_COUNTS, STEPPING_WAYS, Camera, Light, LightModel, Material, MeshSource, Object, Render, Scene
 
 MAX_LIGHTS = 8  # GL_LIGHT0 .. GL_LIGHT7
 MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
@@ -103,6 +103,14 @@ def _integer(lo: int, hi: int | None = None) -> Check:
                 and lo <= value and (hi is None or value <= hi)):
             return int(value)
         raise where.error(f"expected {expected}, got {_show(value)}")
+    return check
+
+
+def _count_of(counts) -> Check:
+    def check(value, where):
+        if isinstance(value, numbers.Integral) and not isinstance(value, bool) and value in counts:
+            return int(value)
+        raise where.error(f"expected one of {', '.join(map(str, counts))}, got {_show(value)}")
     return check
 
 
@@ -321,6 +329,8 @@ _RENDER = {
     "shadows": _boolean,
     "line_color": _COLOR,
     "stepping": _choice(*STEPPING_WAYS),
+    "samples": _count_of(SAMPLE_COUNTS),
+    "alpha": _boolean,
 }
 
 _CAMERA = {

@@ -16,6 +16,8 @@ Vec4 = tuple[float, float, float, float]
 # [render] stepping: how the rasterizer carries values down the edges and across the spans
 # (raster/scanline.py; docs/modes.md). The first is the default.
 STEPPING_WAYS = ("incremental", "anchored", "incremental-float32")
+# [render] samples: a pixel's samples (raster/multisample.py: SAMPLE_PATTERNS has their positions).
+SAMPLE_COUNTS = (1, 4, 8, 16)
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,8 @@ class Render:
     shadows: bool = False
     line_color: Vec3 = (1.0, 1.0, 1.0)
     stepping: str = STEPPING_WAYS[0]  # incremental | anchored | incremental-float32
+    samples: int = 1                  # 1 | 4 | 8 | 16: multisampling (raster/multisample.py)
+    alpha: bool = False               # the frame gets a fourth channel: the covered fraction of each pixel
 
 
 @dataclass(frozen=True)

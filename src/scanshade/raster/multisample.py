@@ -1,0 +1,313 @@
+"""Multisampling: coverage and depth per sample, one color per pixel per primitive, resolved per band.
+
+OpenGL's multisample rasterization, as Mesa's llvmpipe does it: each pixel
+has S samples at fixed positions; a triangle covers a sample by the same
+rule a single-sampled triangle covers a pixel center, the depth test is
+made per sample, and the fragment's color is computed once per pixel per
+primitive, at the pixel's center, and written to the samples it covers
+and wins. The picture is the mean of a pixel's samples.
+
+Patterns (SAMPLE_PATTERNS, in 1/256 px from the pixel's lower left
+corner, window coordinates, y up):
+- 4: OpenGL's standard positions, llvmpipe's: (0.375, 0.125),
+  (0.875, 0.375), (0.125, 0.625), (0.625, 0.875);
+- 8 and 16: Direct3D 11's standard patterns, given there in 1/16 px from
+  the center with y down, turned to y up so that they look the same on
+  the screen (a D3D offset of -8/16 in y lies on the pixel's top edge).
+Every position is a multiple of 1/16 px, so exact on the snapping grid.
+
+Coverage, exactly: sample s of the pixels of row y lies on the line
+Y = 256 y + oy_s, and a pixel's sample is in the triangle when it lies in
+[q_left, q_right) of that line. Each edge crosses each sample's line at an
+exact rational, stepped row by row by the same integer DDA as the centers'
+(raster/edges.py: sample_edge_start, edge_step), with the same ties: a
+sample on a left edge is in, on a right or a top edge out. A row's span is
+the union of its samples' spans; a pixel in it has a coverage mask, one
+bit a sample, from integer comparisons only. So two triangles that share
+an edge cover each sample of it exactly once.
+
+Values: at a row's first pixel (its leftmost covered sample's) the
+channels are the closed form at that pixel's center (a center may lie
+outside the triangle: the weights are exact all the same), then stepped
+across the span as the scene's way steps spans (c += 8 dc/dx a block, or
+the closed form with `anchored`). Depth is stepped at the center and each
+sample adds its constant offset dz/dx ox + dz/dy oy; every channel is
+clamped to its range over the vertices, so a center outside a small
+triangle cannot extrapolate past its colors.
+
+Memory: a band's samples are band-local, BAND rows x width x S of depth
+(float32), id (int32) and the color (C float32), one set a lane: 16 x 1920
+x 4 x 20 bytes = 2.5 MB at 1920 px and 4 samples, 9.8 MB at 16. A band is
+resolved (its samples averaged into the frame) by the lane that drew it,
+while it is still in cache, so a frame needs no full-screen sample buffer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from scanshade.kernelargs import as_attributes, as_input
+from scanshade.raster.edges import HALF, SUBPIXEL, edge_step, sample_edge_start, sample_first_row, sort_by_y
+from scanshade.raster.scanline import BAND, _anchor, _load_channels, _plane, _scratch, bin_triangles
+from scanshade.raster.spans import A, BLOCK, IW, Z
+from scanshade.raster.tasks import lanes, take, task_counter
+
+
+def _d3d(offsets):
+    """Direct3D's offsets (1/16 px from the center, y down) in 1/256 px from the corner, y up."""
+    return tuple((HALF + 16 * dx, HALF - 16 * dy) for dx, dy in offsets)
+
+
+SAMPLE_PATTERNS = {
+    1: ((HALF, HALF),),
+    4: ((96, 32), (224, 96), (32, 160), (160, 224)),
+    8: _d3d(((1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7))),
+    16: _d3d(((1, 1), (-1, -3), (-3, 2), (4, -1), (-5, -2), (2, 5), (5, 3), (3, -5),
+              (-2, 6), (0, -7), (-4, -6), (-6, 4), (-8, 0), (7, -4), (6, 7), (-7, -8))),
+}
+SAMPLE_COUNTS = tuple(SAMPLE_PATTERNS)
+
+
+def sample_pattern(samples: int) -> np.ndarray:
+    """(S, 2) int64: the positions of a pattern's samples, in 1/256 px from the pixel's corner, y up."""
+    if samples not in SAMPLE_PATTERNS:
+        raise ValueError(f"samples must be one of {', '.join(map(str, SAMPLE_COUNTS))}, got {samples!r}")
+    return np.array(SAMPLE_PATTERNS[samples], dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _ms_scratch(n_samples):
+    """A lane's per-sample rows: first, end and mid rows; the major and minor edges' DDA states;
+    a row's sample spans; the samples' depth offsets."""
+    return (np.empty(n_samples, np.int64), np.empty(n_samples, np.int64), np.empty(n_samples, np.int64),
+            np.empty(n_samples, np.int64), np.empty(n_samples, np.int64), np.empty(n_samples, np.int64),
+            np.empty(n_samples, np.int64), np.empty(n_samples, np.int64), np.empty(n_samples, np.int64),
+            np.empty(n_samples))
+
+
+@njit(cache=True, inline="always")
+def _sample_rows(t, band_y0, band_y1, xs, ys, v0, v1, v2, pattern, ms):
+    """Each sample's rows [first, end) in the band and its mid vertex's row; the union's [first, end)."""
+    rb, re, rm = ms[0], ms[1], ms[2]
+    r_begin, r_end = band_y1, band_y0
+    for s in range(pattern.shape[0]):
+        oy = pattern[s, 1]
+        rb[s] = max(sample_first_row(ys[v0], oy), band_y0)
+        re[s] = min(sample_first_row(ys[v2], oy), band_y1)
+        rm[s] = sample_first_row(ys[v1], oy)
+        if rb[s] < re[s]:
+            r_begin = min(r_begin, rb[s])
+            r_end = max(r_end, re[s])
+    return r_begin, r_end
+
+
+@njit(cache=True, inline="always")
+def _sample_spans(y, xs, ys, v0, v1, v2, major_left, pattern, ms, width):
+    """Each sample's span [ql, qr) on row y, from its edges' DDA states (started at its first row,
+    the minor edge restarted at the mid vertex's); returns the union's [first, end) on screen."""
+    rb, re, rm, mq, me, nq, ne, ql, qr = ms[0], ms[1], ms[2], ms[3], ms[4], ms[5], ms[6], ms[7], ms[8]
+    lo_x, hi_x = width, 0
+    for s in range(pattern.shape[0]):
+        if y < rb[s] or y >= re[s]:
+            ql[s], qr[s] = 0, 0
+            continue
+        ox, oy = pattern[s, 0], pattern[s, 1]
+        if y == rb[s]:
+            e = sample_edge_start(xs[v0], ys[v0], xs[v2], ys[v2], y, ox, oy)
+            mq[s], me[s] = e[0], e[1]
+        if y < rm[s]:
+            if y == rb[s]:
+                e = sample_edge_start(xs[v0], ys[v0], xs[v1], ys[v1], y, ox, oy)
+                nq[s], ne[s] = e[0], e[1]
+        elif y == max(rm[s], rb[s]):
+            e = sample_edge_start(xs[v1], ys[v1], xs[v2], ys[v2], y, ox, oy)
+            nq[s], ne[s] = e[0], e[1]
+        left, right = (mq[s], nq[s]) if major_left else (nq[s], mq[s])
+        ql[s], qr[s] = left, right
+        if left < right:
+            lo_x = min(lo_x, left)
+            hi_x = max(hi_x, right)
+    return max(lo_x, 0), min(hi_x, width)
+
+
+@njit(cache=True, inline="always")
+def _edge_steps(xa, ya, xb, yb):
+    """(step_q, step_r, d) of edge a -> b for the DDA, or zeros for an edge of no height (never stepped)."""
+    if yb <= ya:
+        return 0, 0, 1
+    e = sample_edge_start(xa, ya, xb, yb, 0, 0, 0)
+    return e[2], e[3], e[4]
+
+
+@njit(cache=True, inline="always")
+def _step_samples(y, ms, n_samples, maj, bot, top):
+    """Every sample's edges one row up, where the sample still has a row there."""
+    rb, re, rm, mq, me, nq, ne = ms[0], ms[1], ms[2], ms[3], ms[4], ms[5], ms[6]
+    for s in range(n_samples):
+        if y < rb[s] or y + 1 >= re[s]:
+            continue
+        mq[s], me[s] = edge_step(mq[s], me[s], maj[0], maj[1], maj[2])
+        if y + 1 < rm[s]:
+            nq[s], ne[s] = edge_step(nq[s], ne[s], bot[0], bot[1], bot[2])
+        elif y + 1 > rm[s]:   # at rm itself the top edge starts afresh
+            nq[s], ne[s] = edge_step(nq[s], ne[s], top[0], top[1], top[2])
+
+
+@njit(cache=True, inline="always")
+def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, width, anchored, pattern,
+             scratch, ms, sdepth, sid, scolor):
+    """Triangle t's samples in rows [band_y0, band_y1) depth-tested into the band's sample buffers;
+    returns the samples written."""
+    vals, gx, gy, row, lo, hi, steps, pix = scratch
+    ql, qr, dz = ms[7], ms[8], ms[9]
+    v0, v1, v2 = sort_by_y(xs, ys, tris[t, 0], tris[t, 1], tris[t, 2])
+    det = (xs[v1] - xs[v0]) * (ys[v2] - ys[v0]) - (xs[v2] - xs[v0]) * (ys[v1] - ys[v0])
+    if det == 0:
+        return 0
+    r_begin, r_end = _sample_rows(t, band_y0, band_y1, xs, ys, v0, v1, v2, pattern, ms)
+    n_samples, n_chan, k_attr = pattern.shape[0], vals.shape[1], attrs.shape[1]
+    major_left = det > 0
+    maj = _edge_steps(xs[v0], ys[v0], xs[v2], ys[v2])
+    bot = _edge_steps(xs[v0], ys[v0], xs[v1], ys[v1])
+    top = _edge_steps(xs[v1], ys[v1], xs[v2], ys[v2])
+    ready = False
+    written = 0
+    for y in range(r_begin, r_end):
+        x_begin, x_end = _sample_spans(y, xs, ys, v0, v1, v2, major_left, pattern, ms, width)
+        if x_begin < x_end:
+            if not ready:
+                _load_channels(zs, iws, attrs, (v0, v1, v2), perspective, vals, lo, hi)
+                _plane(xs, ys, v0, v1, v2, vals, gx, gy)
+                for s in range(n_samples):
+                    dz[s] = (gx[Z] * (pattern[s, 0] - HALF) + gy[Z] * (pattern[s, 1] - HALF)) / SUBPIXEL
+                ready = True
+            _anchor(xs, ys, v0, v1, v2, det, x_begin, y, vals, row)
+            yy = y - band_y0
+            length = x_end - x_begin if anchored else BLOCK
+            xb = x_begin
+            while xb < x_end:
+                xe = min(xb + length, x_end)
+                for x in range(xb, xe):
+                    k = x - xb
+                    zc = row[Z] + k * gx[Z]
+                    lit = False
+                    for s in range(n_samples):
+                        if x < ql[s] or x >= qr[s]:
+                            continue
+                        z = np.float32(min(max(zc + dz[s], lo[Z]), hi[Z]))
+                        if z >= sdepth[yy, x, s]:
+                            continue
+                        if not lit:   # the fragment's color: once, at the pixel's center
+                            scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
+                            for c in range(k_attr):
+                                pix[c] = min(max((row[A + c] + k * gx[A + c]) * scale, lo[A + c]), hi[A + c])
+                            lit = True
+                        sdepth[yy, x, s] = z
+                        sid[yy, x, s] = ids[t]
+                        for c in range(k_attr):
+                            scolor[yy, x, s, c] = pix[c]
+                        written += 1
+                for c in range(n_chan):
+                    row[c] += length * gx[c]
+                xb = xe
+        _step_samples(y, ms, n_samples, maj, bot, top)
+    return written
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _draw_band_ms(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, scratch, ms,
+                  sdepth, sid, scolor):
+    """The triangles `band` drawn into the band's sample buffers: one call a band (raster/scanline.py)."""
+    width = sdepth.shape[1]
+    written = 0
+    for t in band:
+        written += _walk_ms(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, width, anchored, pattern,
+                            scratch, ms, sdepth, sid, scolor)
+    return written
+
+
+@njit(cache=True, inline="always")
+def _clear_samples(rows, background, sdepth, sid, scolor):
+    for yy in range(rows):
+        for x in range(sdepth.shape[1]):
+            for s in range(sdepth.shape[2]):
+                sdepth[yy, x, s] = 1.0
+                sid[yy, x, s] = -1
+                for c in range(scolor.shape[3]):
+                    scolor[yy, x, s, c] = background[c]
+
+
+@njit(cache=True, inline="always")
+def _resolve(y0, y1, flip, sid, scolor, color, cover):
+    """The band's pixels: the mean of their samples (float64 sums in sample order), and the fraction
+    of their samples covered."""
+    height, width, n_samples = color.shape[0], color.shape[1], sid.shape[2]
+    for y in range(y0, y1):
+        yy = y - y0
+        r = height - 1 - y if flip else y
+        for x in range(width):
+            for c in range(color.shape[2]):
+                total = 0.0
+                for s in range(n_samples):
+                    total += scolor[yy, x, s, c]
+                color[r, x, c] = total / n_samples
+            if cover.shape[0] > 0:
+                n = 0
+                for s in range(n_samples):
+                    if sid[yy, x, s] >= 0:
+                        n += 1
+                cover[r, x] = n / n_samples
+
+
+@njit(cache=True, parallel=True)
+def ms_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, flip, anchored, pattern, band_start, band_tris,
+             background, color, cover, n_lanes):
+    """Every band in parallel on n_lanes lanes: its samples drawn into band-local buffers, then
+    resolved into color (and the coverage into cover, unless it is empty). Returns the samples written."""
+    height, width, n_samples = color.shape[0], color.shape[1], pattern.shape[0]
+    written = np.zeros(band_start.shape[0] - 1, np.int64)
+    bands = task_counter()
+    for _ in prange(n_lanes):
+        scratch = _scratch(attrs.shape[1] + A)
+        ms = _ms_scratch(n_samples)
+        sdepth = np.empty((BAND, width, n_samples), np.float32)
+        sid = np.empty((BAND, width, n_samples), np.int32)
+        scolor = np.empty((BAND, width, n_samples, color.shape[2]), np.float32)
+        b = take(bands)
+        while b < written.shape[0]:
+            y0, y1 = b * BAND, min((b + 1) * BAND, height)
+            _clear_samples(y1 - y0, background, sdepth, sid, scolor)
+            written[b] = _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs,
+                                       tris, ids, perspective, anchored, pattern, scratch, ms, sdepth, sid, scolor)
+            _resolve(y0, y1, flip, sid, scolor, color, cover)
+            b = take(bands)
+    return written.sum()
+
+
+def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, background, cover=None,
+                 perspective=True, image_rows=True, stepping="incremental"):
+    """Draw triangles of per-vertex colors multisampled into color (height, width, C) float32.
+
+    Takes what raster/scanline.rasterize takes, with colors as the
+    attributes (C of them, the frame's channels); samples: one of
+    SAMPLE_COUNTS; background: the color of samples no triangle covers;
+    cover: a (height, width) float32 array for the fraction of each
+    pixel's samples covered, or None. Rows are image rows with image_rows.
+    Returns the samples written.
+    """
+    pattern = sample_pattern(samples)
+    colors = as_attributes(colors, len(xs))
+    height, width = color.shape[0], color.shape[1]
+    if colors.shape[1] != color.shape[2]:
+        raise ValueError(f"{colors.shape[1]} color channels for a frame of {color.shape[2]}")
+    xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
+    tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
+    below, above = int(pattern[:, 1].max()) - HALF, HALF - int(pattern[:, 1].min())
+    band_start, band_tris = bin_triangles(ys, tris, height, below, above)
+    cover = np.zeros((0, 0), np.float32) if cover is None else cover
+    written = ms_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), colors, tris,
+                       as_input(ids, np.int32), bool(perspective), bool(image_rows), stepping == "anchored", pattern,
+                       band_start, band_tris, np.asarray(background, np.float32).reshape(-1), color, cover,
+                       lanes(len(band_start) - 1))
+    return int(written)

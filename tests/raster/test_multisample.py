@@ -1,0 +1,132 @@
+"""Multisampled coverage is exact: each sample in or out by the single-sampled fill rule, worked out here.
+
+The reference tests each sample position of each pixel against the
+triangle's three half-planes in exact integers (1/256 px), a point on an
+edge in only on a left edge or a bottom edge (the rows' and spans'
+half-open rule of raster/edges.py, said as half-planes). Vertices are put
+on a 1/16 px grid, where every pattern's samples lie, so that many samples
+fall exactly on edges and at vertices.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+
+from scanshade.raster.multisample import SAMPLE_PATTERNS, rasterize_ms
+
+W, H = 24, 20
+
+
+def reference_count(xs, ys, tri, samples):
+    """How many of each pixel's samples triangle `tri` covers, (H, W)."""
+    a, b, c = (int(v) for v in tri)
+    det = (xs[b] - xs[a]) * (ys[c] - ys[a]) - (xs[c] - xs[a]) * (ys[b] - ys[a])
+    count = np.zeros((H, W), np.int64)
+    if det == 0:
+        return count
+    if det < 0:
+        b, c = c, b   # counter-clockwise: the inside is left of every edge
+    px = 256 * np.arange(W, dtype=np.int64)[None, :]
+    py = 256 * np.arange(H, dtype=np.int64)[:, None]
+    for ox, oy in SAMPLE_PATTERNS[samples]:
+        x, y = px + ox, py + oy
+        inside = np.ones((H, W), bool)
+        for p, q in ((a, b), (b, c), (c, a)):
+            dx, dy = xs[q] - xs[p], ys[q] - ys[p]
+            e = dx * (y - ys[p]) - dy * (x - xs[p])
+            on_edge_is_in = dy < 0 or (dy == 0 and dx > 0)   # a left edge, or a bottom edge
+            inside &= (e > 0) | ((e == 0) & on_edge_is_in)
+        count += inside
+    return count
+
+
+def _draw(xs, ys, tris, samples, stepping="incremental"):
+    n = len(xs)
+    color = np.zeros((H, W, 3), np.float32)
+    cover = np.zeros((H, W), np.float32)
+    written = rasterize_ms(np.asarray(xs, np.int64), np.asarray(ys, np.int64), np.linspace(0.2, 0.8, n),
+                           np.ones(n), np.ones((n, 3)), np.asarray(tris, np.int64).reshape(-1, 3),
+                           np.arange(len(tris), dtype=np.int32), samples=samples, color=color, background=(0, 0, 0),
+                           cover=cover, image_rows=False, stepping=stepping)
+    return color, cover, written
+
+
+def _random_triangles(rng, n):
+    """Vertices on the 1/16 px grid, some of them off the screen."""
+    return rng.integers(-3 * 16, (W + 3) * 16, (n, 3)) * 16, rng.integers(-3 * 16, (H + 3) * 16, (n, 3)) * 16
+
+
+@pytest.mark.parametrize("samples", [1, 4, 8, 16])
+def test_every_sample_is_covered_as_its_half_planes_say(samples):
+    rng = np.random.default_rng(samples)
+    tx, ty = _random_triangles(rng, 40)
+    for xs, ys in zip(tx, ty):
+        color, cover, written = _draw(xs, ys, [[0, 1, 2]], samples)
+        expected = reference_count(xs, ys, (0, 1, 2), samples)
+        np.testing.assert_array_equal(np.round(cover * samples).astype(np.int64), expected)
+        # white over black: a pixel resolves to the exact fraction of its samples covered
+        np.testing.assert_array_equal(color[..., 0], (expected / samples).astype(np.float32))
+        assert written == expected.sum()
+
+
+def test_the_four_sample_pattern_is_opengls():
+    assert SAMPLE_PATTERNS[4] == ((96, 32), (224, 96), (32, 160), (160, 224))   # (0.375, 0.125), ...
+    # one sample per pixel at a time: a tiny triangle around each position covers it alone
+    for k, (ox, oy) in enumerate(SAMPLE_PATTERNS[4]):
+        xs, ys = [256 * 5 + ox - 8, 256 * 5 + ox + 8, 256 * 5 + ox], [256 * 7 + oy - 8, 256 * 7 + oy - 8, 256 * 7 + oy + 8]
+        _, cover, written = _draw(xs, ys, [[0, 1, 2]], 4)
+        assert written == 1 and cover[7, 5] == 0.25 and cover.sum() == 0.25
+
+
+@pytest.mark.parametrize("samples", [4, 16])
+def test_two_triangles_that_share_an_edge_cover_each_sample_once(samples):
+    rng = np.random.default_rng(100 + samples)
+    for _ in range(30):
+        x, y = _random_triangles(rng, 1)
+        xs, ys = np.append(x[0], rng.integers(-48, (W + 3) * 16) * 16), np.append(y[0], rng.integers(-48, (H + 3) * 16) * 16)
+        # (0, 1, 2) and (0, 3, 1) lie on either side of the edge 0-1 when 2 and 3 do
+        side = lambda p: (xs[1] - xs[0]) * (ys[p] - ys[0]) - (ys[1] - ys[0]) * (xs[p] - xs[0])   # noqa: E731
+        if side(2) * side(3) >= 0:
+            continue
+        first, second = reference_count(xs, ys, (0, 1, 2), samples), reference_count(xs, ys, (0, 3, 1), samples)
+        _, cover, written = _draw(xs, ys, [[0, 1, 2], [0, 3, 1]], samples)
+        np.testing.assert_array_equal(np.round(cover * samples).astype(np.int64), first + second)
+        assert written == first.sum() + second.sum()   # no sample written twice, none missed
+        assert (first + second).max() <= samples
+
+
+def test_the_frame_is_the_same_on_one_thread_and_on_several():
+    rng = np.random.default_rng(7)
+    tx, ty = _random_triangles(rng, 60)
+    xs, ys = tx.reshape(-1), ty.reshape(-1)
+    tris = np.arange(len(xs)).reshape(-1, 3)
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = _draw(xs, ys, tris, 4)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        many = _draw(xs, ys, tris, 4)
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(one[0], many[0])
+    np.testing.assert_array_equal(one[1], many[1])
+
+
+def test_both_ways_of_stepping_cover_alike():
+    rng = np.random.default_rng(11)
+    tx, ty = _random_triangles(rng, 20)
+    for xs, ys in zip(tx, ty):
+        assert np.array_equal(_draw(xs, ys, [[0, 1, 2]], 8)[1], _draw(xs, ys, [[0, 1, 2]], 8, "anchored")[1])
+
+
+def test_the_single_sampled_rasterizer_keeps_the_same_rule():
+    from scanshade.raster.scanline import rasterize
+
+    rng = np.random.default_rng(3)
+    tx, ty = _random_triangles(rng, 40)
+    for xs, ys in zip(tx, ty):
+        _, _, ids, _ = rasterize(np.asarray(xs, np.int64), np.asarray(ys, np.int64), np.full(3, 0.5), np.ones(3),
+                                 np.zeros((3, 0)), np.array([[0, 1, 2]]), np.array([0], np.int32), width=W, height=H)
+        np.testing.assert_array_equal((ids >= 0).astype(np.int64), reference_count(xs, ys, (0, 1, 2), 1))

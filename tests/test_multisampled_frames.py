@@ -1,0 +1,93 @@
+"""[render] samples and alpha through the whole pipeline: keys, options, the resolve and the coverage alpha."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from dataclasses import replace
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+import scanshade
+from scanshade.errors import SceneError
+from scanshade.output import encode
+from scanshade.scene.load import scene_from_dict
+from scanshade.scene.model import SAMPLE_COUNTS
+
+# A flat white square of world size 2 (pixels 10..30 of 40) seen head on, ortho, over a grey background.
+SQUARE = {
+    "render": {"width": 40, "height": 40, "shading": "unlit", "background": [0.2, 0.4, 0.6]},
+    "camera": {"projection": "ortho", "ortho": [-2.0, 2.0, -2.0, 2.0], "eye": [0.0, 0.0, 5.0]},
+    "object": [{"mesh": {"primitive": "plane", "size": 2.0}, "rotate": [90.0, 0.0, 0.0],
+                "material": {"diffuse": [1.0, 1.0, 1.0]}}],
+}
+
+
+def _scene(**render):
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in SQUARE.items()}
+    data["render"] = dict(SQUARE["render"], **render)
+    return scene_from_dict(data, "square.toml", ".")
+
+
+def test_the_sample_counts_are_the_patterns():
+    from scanshade.raster.multisample import SAMPLE_PATTERNS
+
+    assert SAMPLE_COUNTS == tuple(SAMPLE_PATTERNS) == (1, 4, 8, 16)
+
+
+@pytest.mark.parametrize("value", [2, 0, 32, 4.0, "4", True])
+def test_a_sample_count_that_is_no_pattern_is_refused(value):
+    with pytest.raises(SceneError, match=r"\[render\] samples: expected one of 1, 4, 8, 16"):
+        _scene(samples=value)
+
+
+def test_an_edge_through_the_samples_resolves_to_the_fraction_covered():
+    # the square's left edge moved to 0.55 px inside pixel 10: of the 4x pattern's samples (x 0.375,
+    # 0.875, 0.125, 0.625) two lie right of it, so that column is half white over the background
+    scene = _scene(samples=4, alpha=True)
+    scene = replace(scene, objects=(replace(scene.objects[0], translate=(0.055, 0.0, 0.0)),))
+    frame = scanshade.render(scene)
+    assert frame.shape == (40, 40, 4)
+    background = np.array([0.2, 0.4, 0.6], np.float32)
+    np.testing.assert_allclose(frame[20, 10, :3], 0.5 * background + 0.5, rtol=0, atol=1e-7)
+    assert frame[20, 10, 3] == 0.5
+    assert frame[20, 15, 3] == 1.0 and frame[20, 5, 3] == 0.0
+    np.testing.assert_array_equal(frame[20, 15, :3], [1.0, 1.0, 1.0])
+
+
+def test_one_sample_gives_an_alpha_of_0_or_1_and_the_same_color():
+    plain = scanshade.render(_scene())
+    with_alpha = scanshade.render(_scene(alpha=True))
+    np.testing.assert_array_equal(with_alpha[..., :3], plain)
+    assert set(np.unique(with_alpha[..., 3])) == {0.0, 1.0}
+    assert with_alpha[..., 3].sum() == 20 * 20
+
+
+def test_a_png_with_alpha_has_straight_alpha_the_background_taken_out():
+    frame = np.zeros((1, 3, 4), np.float32)
+    background = (0.2, 0.4, 0.6)
+    frame[0, 0] = [0.2, 0.4, 0.6, 0.0]                       # background only
+    frame[0, 1] = [0.6, 0.7, 0.8, 0.5]                       # half white: 0.5 * 1 + 0.5 * b
+    frame[0, 2] = [1.0, 0.0, 0.0, 1.0]                       # covered, red
+    png = iio.imread(encode(frame, ".png", background))
+    np.testing.assert_array_equal(png, [[[0, 0, 0, 0], [255, 255, 255, 128], [255, 0, 0, 255]]])
+
+
+def test_the_options_reach_the_frame_and_refusals_are_one_line(tmp_path):
+    scene = tmp_path / "square.toml"
+    scene.write_text('[render]\nwidth = 40\nheight = 40\nshading = "gouraud"\n[[light]]\n[[object]]\nmesh = "sphere"\n')
+    done = subprocess.run([sys.executable, "-m", "scanshade", "render", str(scene), "-o", str(tmp_path / "a.npy"),
+                           "--samples", "8", "--alpha"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    frame = np.load(tmp_path / "a.npy")
+    assert frame.shape == (40, 40, 4)
+    assert set(np.unique(frame[..., 3] * 8)) == set(range(9))   # every count of 8 samples at the sphere's rim
+    refused = subprocess.run([sys.executable, "-m", "scanshade", "render", str(scene), "-o", str(tmp_path / "b.png"),
+                              "--samples", "4", "--shading", "phong"], capture_output=True, text=True)
+    assert refused.returncode == 2
+    assert refused.stderr.strip().splitlines() == [
+        f"scanshade: error: {scene}: [render] samples: samples = 4 is not drawn with shading = 'phong': "
+        "multisampled frames are flat, gouraud, unlit, without shadows, textures or transparency"]
+    assert not (tmp_path / "b.png").exists()
