@@ -85,9 +85,49 @@ def test_the_options_reach_the_frame_and_refusals_are_one_line(tmp_path):
     assert frame.shape == (40, 40, 4)
     assert set(np.unique(frame[..., 3] * 8)) == set(range(9))   # every count of 8 samples at the sphere's rim
     refused = subprocess.run([sys.executable, "-m", "scanshade", "render", str(scene), "-o", str(tmp_path / "b.png"),
-                              "--samples", "4", "--shading", "phong"], capture_output=True, text=True)
+                              "--samples", "4", "--shading", "wireframe"], capture_output=True, text=True)
     assert refused.returncode == 2
     assert refused.stderr.strip().splitlines() == [
-        f"scanshade: error: {scene}: [render] samples: samples = 4 is not drawn with shading = 'phong': "
-        "multisampled frames are flat, gouraud, unlit, without shadows, textures or transparency"]
+        f"scanshade: error: {scene}: [render] samples: samples = 4 is not drawn with shading = 'wireframe': "
+        "multisampled frames are flat, gouraud, unlit, phong, without shadows, textures or transparency"]
     assert not (tmp_path / "b.png").exists()
+
+
+def _halves(shading, samples):
+    """A red and a blue plane meeting at x = 0.055 (0.55 px into column 20), lit head on, no ambient."""
+    plane = {"primitive": "plane", "size": 2.0}
+    data = {
+        "render": {"width": 40, "height": 40, "shading": shading, "samples": samples, "background": [0.0, 0.0, 0.0]},
+        "camera": {"projection": "ortho", "ortho": [-2.0, 2.0, -2.0, 2.0], "eye": [0.0, 0.0, 5.0]},
+        "light_model": {"ambient": [0.0, 0.0, 0.0]},
+        "light": [{"position": [0.0, 0.0, 1.0, 0.0]}],
+        "object": [{"mesh": plane, "rotate": [90.0, 0.0, 0.0], "translate": [x, 0.0, 0.0],
+                    "material": {"diffuse": color, "ambient": [0.0, 0.0, 0.0]}}
+                   for x, color in ((-0.945, [1.0, 0.0, 0.0]), (1.055, [0.0, 0.0, 1.0]))],
+    }
+    return scanshade.render(scene_from_dict(data, "halves.toml", "."))
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud"])
+def test_a_pixel_on_the_seam_of_two_primitives_holds_both_lit_colors(shading):
+    frame = _halves(shading, 4)
+    # each primitive's fragment lit with its own normal and material, at the pixel's center, on its
+    # own samples: half red, half blue, not one of them, nor a mixed material
+    np.testing.assert_allclose(frame[20, 20], [0.5, 0.0, 0.5], atol=1e-7)
+    np.testing.assert_allclose(frame[20, 15], [1.0, 0.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(frame[20, 25], [0.0, 0.0, 1.0], atol=1e-7)
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud"])
+def test_inside_a_convex_model_the_samples_agree_with_one_sample(shading):
+    data = {"render": {"width": 320, "height": 240, "shading": shading},
+            "light": [{"position": [1.0, 2.0, 3.0, 0.0]}],
+            "object": [{"mesh": {"primitive": "sphere", "slices": 24, "stacks": 12}, "material": "gold"}]}
+    sphere = scene_from_dict(data, "sphere.toml", ".")
+    one = scanshade.render(sphere)
+    four = scanshade.render(sphere, samples=4, alpha=True)
+    inside = four[..., 3] == 1.0
+    assert inside.sum() > 10000
+    # each sample holds its primitive's color at the pixel center: across a seam of a smooth
+    # sphere two primitives' colors differ by less than the 8-bit step
+    assert np.abs(four[..., :3] - one).max(axis=2)[inside].max() < 1.5 / 255

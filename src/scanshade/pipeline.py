@@ -63,7 +63,7 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
 
 
 # What multisampling and the coverage alpha draw: the rest is refused, in one line, not drawn otherwise.
-MULTISAMPLED = ("flat", "gouraud", "unlit")
+MULTISAMPLED = ("flat", "gouraud", "unlit", "phong")
 
 
 def _refuse(scene, what, *, samples, alpha):

@@ -154,6 +154,8 @@ def _draw_multisampled(mode, parts, lighting, stats, color, cover):
 
     scene = lighting.scene
     r = scene.render
+    if mode == "phong":
+        return _phong_multisampled(parts, lighting, stats, color, cover)
     t = time.perf_counter()
     if mode == "gouraud":
         items = [gouraud_vertices(p, lighting) for p in parts]
@@ -200,4 +202,45 @@ def draw_lines_mode(mode, parts, scene, stats) -> np.ndarray:
     t = time.perf_counter()
     _edges(parts, scene, stats, color, depth)
     stats.add("raster", t)
+    return color
+
+
+def _phong_multisampled(parts, lighting, stats, color, cover):
+    """Phong multisampled: one fragment per pixel and primitive (raster/multisample.py), each lit at
+    the pixel's center with its own normal and position (shading/terms.py: shade_fragments), so a
+    silhouette pixel mixes its primitives' colors, not their attributes; then resolved."""
+    from scanshade.raster.multisample import multisample_fragments, resolve_fragments
+    from scanshade.raster.tasks import blocks
+    from scanshade.shading.terms import FRAGMENT_BLOCK, no_visibility, shade_fragments
+
+    scene = lighting.scene
+    r = scene.render
+    t = time.perf_counter()
+    colored = any(len(p.colors) for p in parts)
+    items = [(p.clip, np.hstack((p.normals, p.eye, p.colors if len(p.colors) else np.zeros((len(p.clip), 3))))
+              if colored else np.hstack((p.normals, p.eye)), p.faces) for p in parts]
+    pos, attrs, faces = _concat(items)
+    stats.triangles += len(faces)
+    pos, attrs, tris, src = clip_triangles(pos, attrs, faces, r.width, r.height)
+    xs, ys, zs, iws = window(pos, r.width, r.height)
+    stats.clipped_triangles += len(tris)
+    t = stats.add("geometry", t)
+    f_attr, f_face, f_weight, pix_start, pix_count, n = multisample_fragments(
+        xs, ys, zs, iws, attrs, tris, src.astype(np.int32), samples=r.samples, width=r.width, height=r.height,
+        perspective=r.interpolation == "perspective", stepping=r.stepping)
+    stats.fragments += n
+    t = stats.add("raster", t)
+    shaded = np.empty((n, 3), np.float32)
+    if n:
+        face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
+        materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
+        face_colored = np.concatenate([np.full(len(p.faces), len(p.colors) > 0) for p in parts])
+        call_variant(shade_fragments, 13, f_attr[:n], f_face[:n], face_material.astype(np.int64),
+                     np.concatenate([p.back for p in parts]), np.vstack([p.face_normals for p in parts]),
+                     face_colored, materials, 6 if colored else 0, lighting.lights, lighting.ambient,
+                     np.full(len(scene.lights), -1, np.int64), no_visibility(n), np.ones((1, 4), np.float32),
+                     plan.kernel_bits(lighting.features), shaded, work=blocks(n, FRAGMENT_BLOCK))
+    resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples, background_rgb(scene).astype(np.float64),
+                      color, cover if cover is not None else np.zeros((0, 0), np.float32))
+    stats.add("shade", t)
     return color

@@ -35,6 +35,19 @@ sample adds its constant offset dz/dx ox + dz/dy oy; every channel is
 clamped to its range over the vertices, so a center outside a small
 triangle cannot extrapolate past its colors.
 
+Phong's fragments are lit after rasterizing, so each pixel's samples are
+listed as fragments instead (ms_fragment_bands): one per pixel and
+primitive, with the attributes at the pixel's center and the count of
+samples it holds, each pixel's fragments side by side in the order its
+samples show them. Bands reserve their slots of the list from a shared
+counter, so where a band's fragments lie depends on the threads, but not
+what a pixel's are nor their order: the resolve (resolve_fragments) sums
+each pixel's fragments in that order, and frames are the same on any
+number of threads. The list has room for 1.25 fragments a pixel (every
+pixel once, a quarter more for the edges); a frame of more is drawn again
+with room for all. A fragment is K float32 attributes, its face and its
+count: 32 bytes for Phong's six, 83 MB at 1920x1080, 330 MB at 3840x2160.
+
 Memory: a band's samples are band-local, BAND rows x width x S of depth
 (float32), id (int32) and the color (C float32), one set a lane: 16 x 1920
 x 4 x 20 bytes = 2.5 MB at 1920 px and 4 samples, 9.8 MB at 16. A band is
@@ -51,7 +64,7 @@ from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_step, sample_edge_start, sample_first_row, sort_by_y
 from scanshade.raster.scanline import BAND, _anchor, _load_channels, _plane, _scratch, bin_triangles
 from scanshade.raster.spans import A, BLOCK, IW, Z
-from scanshade.raster.tasks import lanes, take, task_counter
+from scanshade.raster.tasks import lanes, reserve, take, task_counter
 
 
 def _d3d(offsets):
@@ -283,6 +296,141 @@ def ms_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, flip, anchored, pat
             _resolve(y0, y1, flip, sid, scolor, color, cover)
             b = take(bands)
     return written.sum()
+
+
+@njit(cache=True, inline="always")
+def _slots(sid, yy, x, n_samples, slot):
+    """slot[s] = which of the pixel's primitives sample s holds, in the order the samples first show
+    them (-1 for an uncovered sample); returns how many primitives the pixel holds."""
+    n = 0
+    for s in range(n_samples):
+        slot[s] = -1
+        t = sid[yy, x, s]
+        if t < 0:
+            continue
+        for r in range(s):
+            if sid[yy, x, r] == t:
+                slot[s] = slot[r]
+                break
+        if slot[s] < 0:
+            slot[s] = n
+            n += 1
+    return n
+
+
+@njit(cache=True, inline="always")
+def _band_fragments(y0, y1, sid, sattr, slot, counter, f_attr, f_face, f_weight, pix_start, pix_count):
+    """The band's fragments, one per pixel and primitive, listed in slots reserved from counter:
+    each with the attributes of the first sample it holds, its primitive and its sample count, and
+    each pixel's list contiguous, in the order of its samples. Returns the fragments found (none
+    is written when the list would overflow; the caller then draws again with room for them all)."""
+    width, n_samples, k_attr = sid.shape[1], sid.shape[2], sattr.shape[3]
+    total = 0
+    for y in range(y0, y1):
+        for x in range(width):
+            total += _slots(sid, y - y0, x, n_samples, slot)
+    start = reserve(counter, total)
+    if start + total > f_face.shape[0]:
+        return total
+    k = start
+    for y in range(y0, y1):
+        yy = y - y0
+        for x in range(width):
+            p = y * width + x
+            n = _slots(sid, yy, x, n_samples, slot)
+            pix_start[p] = k
+            pix_count[p] = n
+            for r in range(n):
+                f_weight[k + r] = 0
+            for s in range(n_samples):
+                r = slot[s]
+                if r < 0:
+                    continue
+                if f_weight[k + r] == 0:
+                    f_face[k + r] = sid[yy, x, s]
+                    for c in range(k_attr):
+                        f_attr[k + r, c] = sattr[yy, x, s, c]
+                f_weight[k + r] += 1
+            k += n
+    return total
+
+
+@njit(cache=True, parallel=True)
+def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start, band_tris,
+                      width, counter, f_attr, f_face, f_weight, pix_start, pix_count, n_lanes):
+    """ms_bands for fragments shaded after rasterizing (Phong): each band's samples drawn as there,
+    then listed as one fragment per pixel and primitive (_band_fragments); pixels p = y width + x
+    in window rows. Returns how many fragments the frame has."""
+    n_samples, k_attr = pattern.shape[0], attrs.shape[1]
+    height = pix_count.shape[0] // width
+    found = np.zeros(band_start.shape[0] - 1, np.int64)
+    bands = task_counter()
+    for _ in prange(n_lanes):
+        scratch = _scratch(k_attr + A)
+        ms = _ms_scratch(n_samples)
+        slot = np.empty(n_samples, np.int64)
+        nothing = np.zeros(k_attr, np.float32)
+        sdepth = np.empty((BAND, width, n_samples), np.float32)
+        sid = np.empty((BAND, width, n_samples), np.int32)
+        sattr = np.empty((BAND, width, n_samples, k_attr), np.float32)
+        b = take(bands)
+        while b < found.shape[0]:
+            y0, y1 = b * BAND, min((b + 1) * BAND, height)
+            _clear_samples(y1 - y0, nothing, sdepth, sid, sattr)
+            _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
+                          perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr)
+            found[b] = _band_fragments(y0, y1, sid, sattr, slot, counter, f_attr, f_face, f_weight, pix_start,
+                                       pix_count)
+            b = take(bands)
+    return found.sum()
+
+
+@njit(cache=True, parallel=True)
+def resolve_fragments(pix_start, pix_count, f_weight, f_color, n_samples, background, color, cover):
+    """color[y, x] (image rows) = the mean of the pixel's samples: each fragment's color times its
+    samples, the background for the samples none covers, summed in the pixel's order; cover (unless
+    empty) the fraction covered."""
+    height, width = color.shape[0], color.shape[1]
+    for y in prange(height):
+        r = height - 1 - y
+        for x in range(width):
+            p = y * width + x
+            covered = 0
+            total = np.zeros(3)
+            for k in range(pix_start[p], pix_start[p] + pix_count[p]):
+                covered += f_weight[k]
+                for c in range(3):
+                    total[c] += f_weight[k] * f_color[k, c]
+            for c in range(3):
+                color[r, x, c] = (total[c] + (n_samples - covered) * background[c]) / n_samples
+            if cover.shape[0] > 0:
+                cover[r, x] = covered / n_samples
+
+
+def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, height, perspective=True,
+                          stepping="incremental"):
+    """The fragments of triangles drawn multisampled, one per pixel and primitive, to be shaded and
+    resolved (resolve_fragments): (attrs (N, K) float32, faces (N,) int32, weights (N,) int32 samples
+    held, pix_start, pix_count (height * width) of each pixel's fragments, window rows)."""
+    pattern = sample_pattern(samples)
+    attrs = as_attributes(attrs, len(xs))
+    xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
+    tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
+    below, above = int(pattern[:, 1].max()) - HALF, HALF - int(pattern[:, 1].min())
+    band_start, band_tris = bin_triangles(ys, tris, height, below, above)
+    args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
+            bool(perspective), stepping == "anchored", pattern, band_start, band_tris, width)
+    pix_start, pix_count = np.zeros(height * width, np.int64), np.zeros(height * width, np.int32)
+    room = height * width + height * width // 4   # every pixel once, and a quarter more for edges
+    while True:
+        counter = np.zeros(1, np.int64)
+        f_attr, f_face = np.empty((room, attrs.shape[1]), np.float32), np.empty(room, np.int32)
+        f_weight = np.empty(room, np.int32)
+        n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count,
+                                  lanes(len(band_start) - 1)))
+        if n <= room:
+            return f_attr, f_face, f_weight, pix_start, pix_count, n
+        room = n   # a frame of more edges than room: drawn again, with room for them all
 
 
 def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, background, cover=None,

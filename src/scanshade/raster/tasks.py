@@ -40,6 +40,27 @@ def _fetch_add(typingctx, counter):
     return types.int64(counter), codegen
 
 
+@intrinsic
+def _fetch_add_n(typingctx, counter, n):
+    """counter[0] += n, atomically; returns the value before the add."""
+    if not (isinstance(counter, types.Array) and counter.dtype == types.int64 and counter.ndim == 1
+            and isinstance(n, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        amount = context.cast(builder, args[1], signature.args[1], types.int64)
+        return builder.atomic_rmw("add", array.data, amount, "monotonic")
+
+    return types.int64(counter, n), codegen
+
+
+@njit(cache=True)
+def reserve(counter, n):
+    """Slots [start, start + n) of a list that lanes fill side by side: start, never given twice."""
+    return _fetch_add_n(counter, n)
+
+
 @njit(cache=True)
 def task_counter():
     """A fresh counter: the first task taken from it is 0."""
