@@ -89,7 +89,7 @@ def test_the_options_reach_the_frame_and_refusals_are_one_line(tmp_path):
     assert refused.returncode == 2
     assert refused.stderr.strip().splitlines() == [
         f"scanshade: error: {scene}: [render] samples: samples = 4 is not drawn with shading = 'wireframe': "
-        "multisampled frames are flat, gouraud, unlit, phong, without shadows, textures or transparency"]
+        "multisampled frames are flat, gouraud, unlit, phong"]
     assert not (tmp_path / "b.png").exists()
 
 

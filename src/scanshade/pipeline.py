@@ -53,10 +53,10 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
         from scanshade.effects.passes import render_effects, wants_effects
 
         if wants_effects(mode, lighting.features):
-            _refuse(scene, "shadows, textures or transparency", samples=scene.render.samples > 1,
-                    alpha=scene.render.alpha)
+            if lighting.features & plan.TRANSPARENCY:
+                _refuse(scene, "transparency", samples=False, alpha=scene.render.alpha)
             stats.add("shade", t)
-            return render_effects(mode, parts, lighting, stats), False
+            return render_effects(mode, parts, lighting, stats, cover), False
         lighting.features &= ~plan.EFFECTS   # none this mode draws: the plain kernels, as without them
     stats.add("shade", t)
     return draw_filled(mode, parts, lighting, stats, color, cover), True
@@ -70,11 +70,11 @@ def _refuse(scene, what, *, samples, alpha):
     if samples:
         raise SceneError(scene.source, "render", "samples",
                          f"samples = {scene.render.samples} is not drawn with {what}: multisampled frames are "
-                         f"{', '.join(MULTISAMPLED)}, without shadows, textures or transparency")
+                         f"{', '.join(MULTISAMPLED)}")
     if alpha:
         raise SceneError(scene.source, "render", "alpha",
                          f"alpha = true is not drawn with {what}: the coverage alpha is for the filled modes "
-                         "without shadows, textures or transparency")
+                         "without transparency")
 
 
 def _check_modes(scene):
@@ -112,6 +112,8 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
         color, image_rows = _filled(mode, parts, scene, view, features, stats, color_target, cover)
     if not image_rows:
         framebuffer.flip_rows(color, color_target)
+        if cover is not None:
+            cover[:] = cover[::-1].copy()
     if r.alpha:   # the coverage beside the color: (height, width, 4)
         target[..., :3] = color_target
         target[..., 3] = cover

@@ -241,6 +241,6 @@ def _phong_multisampled(parts, lighting, stats, color, cover):
                      np.full(len(scene.lights), -1, np.int64), no_visibility(n), np.ones((1, 4), np.float32),
                      plan.kernel_bits(lighting.features), shaded, work=blocks(n, FRAGMENT_BLOCK))
     resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples, background_rgb(scene).astype(np.float64),
-                      color, cover if cover is not None else np.zeros((0, 0), np.float32))
+                      True, color, cover if cover is not None else np.zeros((0, 0), np.float32))
     stats.add("shade", t)
     return color

@@ -130,3 +130,27 @@ def test_the_single_sampled_rasterizer_keeps_the_same_rule():
         _, _, ids, _ = rasterize(np.asarray(xs, np.int64), np.asarray(ys, np.int64), np.full(3, 0.5), np.ones(3),
                                  np.zeros((3, 0)), np.array([[0, 1, 2]]), np.array([0], np.int32), width=W, height=H)
         np.testing.assert_array_equal((ids >= 0).astype(np.int64), reference_count(xs, ys, (0, 1, 2), 1))
+
+
+def test_fragments_are_one_per_pixel_and_primitive_with_the_samples_each_holds():
+    from scanshade.raster.multisample import fragment_pixels, multisample_fragments
+
+    rng = np.random.default_rng(21)
+    tx, ty = _random_triangles(rng, 12)
+    xs, ys = tx.reshape(-1), ty.reshape(-1)
+    tris = np.arange(len(xs)).reshape(-1, 3)
+    n_v = len(xs)
+    attrs = np.column_stack([np.arange(n_v, dtype=np.float64)] * 2)
+    depth = np.empty((H, W), np.float32)
+    f_attr, f_face, f_weight, start, count, n = multisample_fragments(
+        np.asarray(xs, np.int64), np.asarray(ys, np.int64), np.linspace(0.1, 0.9, n_v), np.ones(n_v), attrs, tris,
+        np.arange(len(tris), dtype=np.int32), samples=8, width=W, height=H, depth=depth)
+    _, cover, _ = _draw(xs, ys, tris, 8)
+    held = np.zeros(H * W, np.int64)
+    pixels = fragment_pixels(start, count, n)
+    np.add.at(held, pixels, f_weight[:n])
+    # every covered sample is held by one fragment of its pixel, and no pixel lists a primitive twice
+    np.testing.assert_array_equal(held.reshape(H, W), np.round(cover * 8).astype(np.int64))
+    assert len(set(zip(pixels.tolist(), f_face[:n].tolist()))) == n
+    assert f_weight[:n].min() >= 1 and count.max() <= 8
+    assert ((depth == 1.0) == (np.round(cover * 8) < 8)).all()   # the farthest sample: 1 where one is uncovered

@@ -29,7 +29,7 @@ from .sheet import SHEET_NAME
 _NAME = re.compile(r"[A-Za-z0-9_-]+")
 
 STAGE = {
-    "render": {"width": 256, "height": 256, "background": [0.1, 0.1, 0.12], "shading": "phong"},
+    "render": {"width": 256, "height": 256, "background": [0.1, 0.1, 0.12], "shading": "phong", "samples": 4},
     "camera": {"eye": [0.0, 0.0, 4.2], "target": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0],
                "fov_y": 32.0, "near": 1.0, "far": 10.0},
     "light_model": {"ambient": [0.2, 0.2, 0.2]},

@@ -47,9 +47,10 @@ import numpy as np
 from scanshade.assets import object_mesh
 from scanshade.effects import blend, shadows, textures
 from scanshade.errors import SceneError
-from scanshade.frame import cleared_frame, flat_inputs, unlit_colors, window
+from scanshade.frame import background_rgb, cleared_frame, flat_inputs, unlit_colors, window
 from scanshade.geometry.clip import clip_triangles
 from scanshade.raster import framebuffer
+from scanshade.raster.multisample import fragment_pixels, multisample_fragments, resolve_fragments
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
@@ -316,11 +317,16 @@ def _to_window(batch, scene, stats):
     return xs, ys, zs, iws, attrs, tris, src.astype(np.int32)
 
 
-def _opaque_pass(ctx, items, color, stats):
-    """Draws the opaque items into color (window rows); returns the depth buffer."""
+def _opaque_pass(ctx, items, color, stats, cover=None):
+    """Draws the opaque items into color (window rows); returns the depth buffer. cover, unless None,
+    gets each pixel's covered fraction (window rows)."""
     r = ctx.scene.render
     if not items:
+        if cover is not None:
+            cover[:] = 0.0
         return np.ones((r.height, r.width), np.float32)
+    if r.samples > 1:
+        return _opaque_pass_ms(ctx, items, color, stats, cover)
     t = time.perf_counter()
     batch = _batch(ctx, items)
     xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
@@ -339,6 +345,32 @@ def _opaque_pass(ctx, items, color, stats):
     frag_attrs = np.ascontiguousarray(attr_buf.reshape(len(ids), ctx.layout.width)[pixels])
     shaded, _ = _shade(ctx, batch, frag_attrs, faces, pixels)
     color.reshape(-1, 3)[pixels] = shaded
+    if cover is not None:
+        np.greater_equal(id_buf, 0, out=cover, casting="unsafe")
+    stats.add("shade", t)
+    return depth
+
+
+def _opaque_pass_ms(ctx, items, color, stats, cover):
+    """The opaque pass multisampled (raster/multisample.py): one fragment per pixel and primitive,
+    shaded as a single-sampled pixel is (its shadow test, its texel at the pixel's center), resolved
+    by the samples it holds. Returns each pixel's farthest sample depth, for the transparent pass."""
+    r = ctx.scene.render
+    t = time.perf_counter()
+    batch = _batch(ctx, items)
+    xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
+    t = stats.add("geometry", t)
+    depth = np.empty((r.height, r.width), np.float32)
+    f_attr, f_face, f_weight, pix_start, pix_count, n = multisample_fragments(
+        xs, ys, zs, iws, attrs, tris, src, samples=r.samples, width=r.width, height=r.height,
+        perspective=r.interpolation == "perspective", stepping=r.stepping, depth=depth)
+    stats.fragments += n
+    t = stats.add("raster", t)
+    shaded, _ = _shade(ctx, batch, np.ascontiguousarray(f_attr[:n]), np.ascontiguousarray(f_face[:n]),
+                       fragment_pixels(pix_start, pix_count, n))
+    resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples,
+                      background_rgb(ctx.scene).astype(np.float64), False, color,
+                      cover if cover is not None else np.zeros((0, 0), np.float32))
     stats.add("shade", t)
     return depth
 
@@ -371,11 +403,12 @@ def _shadow_maps(ctx, parts, stats):
     stats.add("raster", t)
 
 
-def render_effects(mode, parts, lighting, stats):
+def render_effects(mode, parts, lighting, stats, cover=None):
     """The filled modes with effects: a new frame in window order (row 0 at the bottom).
 
     parts: every object's (frame.py: scene_parts); lighting: the frame's
-    (frame.py: Lighting), whose scene is drawn.
+    (frame.py: Lighting), whose scene is drawn; cover, unless None, gets the opaque objects'
+    covered fraction of each pixel (window rows).
     """
     scene = lighting.scene
     plan = effect_plan.make_plan(scene)
@@ -386,6 +419,6 @@ def render_effects(mode, parts, lighting, stats):
     opaque, transparent = _items(ctx, parts)
     stats.add("shade", t)
     color = cleared_frame(scene)
-    depth = _opaque_pass(ctx, opaque, color, stats)
+    depth = _opaque_pass(ctx, opaque, color, stats, cover)
     _transparent_pass(ctx, transparent, depth, color, stats)
     return color

@@ -319,11 +319,13 @@ def _slots(sid, yy, x, n_samples, slot):
 
 
 @njit(cache=True, inline="always")
-def _band_fragments(y0, y1, sid, sattr, slot, counter, f_attr, f_face, f_weight, pix_start, pix_count):
+def _band_fragments(y0, y1, sdepth, sid, sattr, slot, counter, f_attr, f_face, f_weight, pix_start, pix_count,
+                    pix_depth):
     """The band's fragments, one per pixel and primitive, listed in slots reserved from counter:
     each with the attributes of the first sample it holds, its primitive and its sample count, and
     each pixel's list contiguous, in the order of its samples. Returns the fragments found (none
-    is written when the list would overflow; the caller then draws again with room for them all)."""
+    is written when the list would overflow; the caller then draws again with room for them all).
+    pix_depth, unless empty, gets each pixel's farthest sample depth (1 where a sample is uncovered)."""
     width, n_samples, k_attr = sid.shape[1], sid.shape[2], sattr.shape[3]
     total = 0
     for y in range(y0, y1):
@@ -338,6 +340,11 @@ def _band_fragments(y0, y1, sid, sattr, slot, counter, f_attr, f_face, f_weight,
         for x in range(width):
             p = y * width + x
             n = _slots(sid, yy, x, n_samples, slot)
+            if pix_depth.shape[0] > 0:
+                far = sdepth[yy, x, 0]
+                for s in range(1, n_samples):
+                    far = max(far, sdepth[yy, x, s])
+                pix_depth[p] = far
             pix_start[p] = k
             pix_count[p] = n
             for r in range(n):
@@ -357,7 +364,7 @@ def _band_fragments(y0, y1, sid, sattr, slot, counter, f_attr, f_face, f_weight,
 
 @njit(cache=True, parallel=True)
 def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start, band_tris,
-                      width, counter, f_attr, f_face, f_weight, pix_start, pix_count, n_lanes):
+                      width, counter, f_attr, f_face, f_weight, pix_start, pix_count, pix_depth, n_lanes):
     """ms_bands for fragments shaded after rasterizing (Phong): each band's samples drawn as there,
     then listed as one fragment per pixel and primitive (_band_fragments); pixels p = y width + x
     in window rows. Returns how many fragments the frame has."""
@@ -379,20 +386,21 @@ def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, 
             _clear_samples(y1 - y0, nothing, sdepth, sid, sattr)
             _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
                           perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr)
-            found[b] = _band_fragments(y0, y1, sid, sattr, slot, counter, f_attr, f_face, f_weight, pix_start,
-                                       pix_count)
+            found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, counter, f_attr, f_face, f_weight,
+                                       pix_start, pix_count, pix_depth)
             b = take(bands)
     return found.sum()
 
 
 @njit(cache=True, parallel=True)
-def resolve_fragments(pix_start, pix_count, f_weight, f_color, n_samples, background, color, cover):
-    """color[y, x] (image rows) = the mean of the pixel's samples: each fragment's color times its
-    samples, the background for the samples none covers, summed in the pixel's order; cover (unless
-    empty) the fraction covered."""
+def resolve_fragments(pix_start, pix_count, f_weight, f_color, n_samples, background, flip, color, cover):
+    """color[y, x] = the mean of the pixel's samples: each fragment's color times its samples, the
+    background for the samples none covers, summed in the pixel's order; cover (unless empty) the
+    fraction covered. Rows are image rows with flip, else window rows."""
     height, width = color.shape[0], color.shape[1]
+    turn = 1 if flip else 0   # a branch on the loop's index would type it float in the parallel loop
     for y in prange(height):
-        r = height - 1 - y
+        r = y + turn * (height - 1 - 2 * y)
         for x in range(width):
             p = y * width + x
             covered = 0
@@ -407,11 +415,24 @@ def resolve_fragments(pix_start, pix_count, f_weight, f_color, n_samples, backgr
                 cover[r, x] = covered / n_samples
 
 
+def fragment_pixels(pix_start, pix_count, n: int) -> np.ndarray:
+    """The pixel (y width + x, window rows) of each of the n fragments of multisample_fragments' lists."""
+    pixels = np.empty(n, np.int64)
+    held = np.flatnonzero(pix_count)
+    counts = pix_count[held].astype(np.int64)
+    first = np.repeat(pix_start[held], counts) + (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts,
+                                                                                       counts))
+    pixels[first] = np.repeat(held, counts)
+    return pixels
+
+
 def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, height, perspective=True,
-                          stepping="incremental"):
+                          stepping="incremental", depth=None):
     """The fragments of triangles drawn multisampled, one per pixel and primitive, to be shaded and
     resolved (resolve_fragments): (attrs (N, K) float32, faces (N,) int32, weights (N,) int32 samples
-    held, pix_start, pix_count (height * width) of each pixel's fragments, window rows)."""
+    held, pix_start, pix_count (height * width) of each pixel's fragments, window rows, N). depth, a
+    (height, width) float32 array, gets each pixel's farthest sample depth (what transparency's
+    lists are tested against)."""
     pattern = sample_pattern(samples)
     attrs = as_attributes(attrs, len(xs))
     xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
@@ -421,12 +442,13 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
     args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
             bool(perspective), stepping == "anchored", pattern, band_start, band_tris, width)
     pix_start, pix_count = np.zeros(height * width, np.int64), np.zeros(height * width, np.int32)
+    pix_depth = np.zeros(0, np.float32) if depth is None else depth.reshape(-1)
     room = height * width + height * width // 4   # every pixel once, and a quarter more for edges
     while True:
         counter = np.zeros(1, np.int64)
         f_attr, f_face = np.empty((room, attrs.shape[1]), np.float32), np.empty(room, np.int32)
         f_weight = np.empty(room, np.int32)
-        n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count,
+        n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count, pix_depth,
                                   lanes(len(band_start) - 1)))
         if n <= room:
             return f_attr, f_face, f_weight, pix_start, pix_count, n

@@ -5,7 +5,8 @@ builds the TOML document a user could have written (--print-scene prints
 it), and the loader reads it like any other. The model is framed by a
 fitted camera ([camera] fit) from a three-quarter view, lit by three
 lights fixed to the camera (a key, a fill and a dim rim), so that every
-view reads the same way, in Phong on a dark neutral background. Each part
+view reads the same way, in Phong with 4 samples a pixel on a dark neutral
+background. Each part
 of the file is drawn with its own material, texture, colors and alpha
 (file_materials = true); a part the file gives no material is NEUTRAL.
 """
@@ -22,6 +23,7 @@ from .model import Scene
 VIEW = (35.0, 25.0)                 # azimuth and elevation in degrees, from the model's front
 BACKGROUND = (0.16, 0.16, 0.17)
 SIZE = (640, 480)
+SAMPLES = 4                          # anti-aliased: OpenGL's 4-sample pattern
 # The material of a part its file gives none: a light grey with a soft highlight.
 NEUTRAL = {"diffuse": [0.7, 0.7, 0.7], "specular": [0.25, 0.25, 0.25], "shininess": 32.0}
 UPS = {"+x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0),
@@ -35,7 +37,7 @@ LIGHTS = (
 
 
 def studio_dict(model: str, *, view=VIEW, up: str = "+y", material: str | None = None,
-                background=BACKGROUND, size=SIZE, shading: str = "phong") -> dict:
+                background=BACKGROUND, size=SIZE, shading: str = "phong", samples: int = SAMPLES) -> dict:
     """The studio scene for mesh file `model` (a path as given: relative paths are the caller's)."""
     obj = {"mesh": str(model), "vertex_colors": True}
     if material is not None:   # one material for every part
@@ -44,7 +46,8 @@ def studio_dict(model: str, *, view=VIEW, up: str = "+y", material: str | None =
         obj["material"] = dict(NEUTRAL)
         obj["file_materials"] = True
     return {
-        "render": {"width": size[0], "height": size[1], "shading": shading, "background": list(background)},
+        "render": {"width": size[0], "height": size[1], "shading": shading, "background": list(background),
+                   "samples": samples},
         "camera": {"fit": True, "azimuth": float(view[0]), "elevation": float(view[1]), "up": list(UPS[up]),
                    "fov_y": 30.0},
         "light_model": {"ambient": [0.12, 0.12, 0.12], "two_side": True, "separate_specular": True},
