@@ -89,10 +89,12 @@ def _load():
 
 
 class _Context:
-    """A current OpenGL context drawing into a float RGBA buffer of width x height, with depth."""
+    """A current OpenGL context drawing into a float RGBA buffer of width x height, with depth;
+    with samples > 1 a multisample framebuffer object, resolved by glBlitFramebuffer when read."""
 
-    def __init__(self, width, height):
-        self.width, self.height = width, height
+    def __init__(self, width, height, samples=1):
+        self.width, self.height, self.samples = width, height, samples
+        self.fbos = []
 
     def __enter__(self):
         GL, _, osmesa = _gl
@@ -104,10 +106,28 @@ class _Context:
             if not osmesa.OSMesaMakeCurrent(self.ctx, self.buffer, GL.GL_FLOAT, self.width, self.height):
                 osmesa.OSMesaDestroyContext(self.ctx)
                 raise RuntimeError("OSMesaMakeCurrent failed")
-            return self
-        self._egl_current()
-        self._framebuffer(GL)
+        else:
+            self._egl_current()
+        if osmesa is None or self.samples > 1:
+            self.resolved = self._framebuffer(GL, 1)
+            if self.samples > 1:
+                most = int(GL.glGetIntegerv(GL.GL_MAX_SAMPLES))
+                if most < self.samples:
+                    raise RuntimeError(f"this OpenGL offers {most} samples at most, not {self.samples}")
+                self._framebuffer(GL, self.samples)
         return self
+
+    def read(self):
+        """The picture as float RGBA, window rows: the multisample framebuffer resolved first."""
+        GL = _gl[0]
+        if self.samples > 1:
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.fbos[-1])
+            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.resolved)
+            GL.glBlitFramebuffer(0, 0, self.width, self.height, 0, 0, self.width, self.height,
+                                 GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.resolved)
+        pixels = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGBA, GL.GL_FLOAT)
+        return np.asarray(pixels, dtype=np.float32).reshape(self.height, self.width, 4)
 
     def _egl_current(self):
         import ctypes
@@ -132,28 +152,36 @@ class _Context:
         if not self.ctx or not EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, self.ctx):
             raise RuntimeError("no current EGL compatibility-profile context")
 
-    def _framebuffer(self, GL):
-        """Surfaceless: the picture goes to a framebuffer object with a float color and a depth buffer."""
-        self.fbo = GL.glGenFramebuffers(1)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.fbo)
-        self.renderbuffers = GL.glGenRenderbuffers(2)
-        for rb, storage, attachment in zip(self.renderbuffers, (GL.GL_RGBA32F, GL.GL_DEPTH_COMPONENT24),
+    def _framebuffer(self, GL, samples):
+        """A framebuffer object with a float color and a depth buffer (of `samples` samples), bound."""
+        fbo = GL.glGenFramebuffers(1)
+        self.fbos.append(fbo)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+        renderbuffers = GL.glGenRenderbuffers(2)
+        self.renderbuffers = [*getattr(self, "renderbuffers", []), *renderbuffers]
+        for rb, storage, attachment in zip(renderbuffers, (GL.GL_RGBA32F, GL.GL_DEPTH_COMPONENT24),
                                            (GL.GL_COLOR_ATTACHMENT0, GL.GL_DEPTH_ATTACHMENT)):
             GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
-            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, storage, self.width, self.height)
+            if samples > 1:
+                GL.glRenderbufferStorageMultisample(GL.GL_RENDERBUFFER, samples, storage, self.width, self.height)
+            else:
+                GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, storage, self.width, self.height)
             GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, attachment, GL.GL_RENDERBUFFER, rb)
         if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
             raise RuntimeError("the framebuffer object is incomplete")
+        return fbo
 
     def __exit__(self, *exc):
         GL, _, osmesa = _gl
+        if self.fbos:
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+            GL.glDeleteRenderbuffers(len(self.renderbuffers), self.renderbuffers)
+            GL.glDeleteFramebuffers(len(self.fbos), self.fbos)
         if osmesa is not None:
             osmesa.OSMesaDestroyContext(self.ctx)
             return False
         from OpenGL import EGL
 
-        GL.glDeleteRenderbuffers(2, self.renderbuffers)
-        GL.glDeleteFramebuffers(1, [self.fbo])
         EGL.eglMakeCurrent(self.display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, EGL.EGL_NO_CONTEXT)
         EGL.eglDestroyContext(self.display, self.ctx)
         return False
@@ -396,7 +424,11 @@ def render_gl(scene, *, glsl: bool | None = None):
 
     Returns (rgb, covered): rgb a (height, width, 3) float32 array and
     covered a (height, width) bool array, both in image order (row 0 at the
-    top), as scanshade.render returns its frame. ``glsl`` forces the GLSL
+    top), as scanshade.render returns its frame. With [render] samples > 1
+    the scene is drawn into a multisample framebuffer object of that many
+    samples (glRenderbufferStorageMultisample, GL_RGBA32F, cleared to alpha
+    0), resolved by glBlitFramebuffer, and covered is the resolved alpha:
+    the fraction of each pixel's samples drawn. ``glsl`` forces the GLSL
     program (True) or fixed-function lighting (False); by default the
     program is used only where fixed-function OpenGL has no counterpart.
     """
@@ -417,7 +449,7 @@ def render_gl(scene, *, glsl: bool | None = None):
     meshes = [_mesh_arrays(obj, i, scene) for i, obj in enumerate(scene.objects)]
 
     width, height = r.width, r.height
-    with _Context(width, height):
+    with _Context(width, height, r.samples) as context:
         GL.glViewport(0, 0, width, height)
         GL.glClearColor(*[float(x) for x in r.background], 0.0)   # alpha 0: not covered
         GL.glClearDepth(1.0)
@@ -495,12 +527,13 @@ def render_gl(scene, *, glsl: bool | None = None):
                 _draw_unlit(GL, scene, obj, back, positions, normals, colors, faces)
             GL.glPopMatrix()
         GL.glFinish()
-        pixels = GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_FLOAT)
-        rgba = np.asarray(pixels, dtype=np.float32).reshape(height, width, 4)
+        rgba = context.read()
         if program is not None:
             GL.glUseProgram(0)
             GL.glDeleteProgram(program)
     rgba = rgba[::-1]   # OpenGL's row 0 is the bottom one
+    if r.samples > 1:   # the resolved alpha: the fraction of each pixel's samples drawn
+        return np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3])
     return np.ascontiguousarray(rgba[..., :3]), rgba[..., 3] > 0.5
 
 

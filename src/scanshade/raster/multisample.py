@@ -31,9 +31,13 @@ channels are the closed form at that pixel's center (a center may lie
 outside the triangle: the weights are exact all the same), then stepped
 across the span as the scene's way steps spans (c += 8 dc/dx a block, or
 the closed form with `anchored`). Depth is stepped at the center and each
-sample adds its constant offset dz/dx ox + dz/dy oy; every channel is
-clamped to its range over the vertices, so a center outside a small
-triangle cannot extrapolate past its colors.
+sample adds its constant offset dz/dx ox + dz/dy oy, clamped to the
+vertices' range (a covered sample lies inside the triangle). The
+attributes are taken at the center as they are, extrapolated where the
+center lies outside the triangle, as llvmpipe's are (measured: its
+4-sample colors at edge pixels are the unclamped center values to 2e-7);
+only a channel equal at the three vertices is that value exactly, and
+1/w is held to its range, so that it stays positive.
 
 Phong's fragments are lit after rasterizing, so each pixel's samples are
 listed as fragments instead (ms_fragment_bands): one per pixel and
@@ -214,7 +218,9 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective
                         if not lit:   # the fragment's color: once, at the pixel's center
                             scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
                             for c in range(k_attr):
-                                pix[c] = min(max((row[A + c] + k * gx[A + c]) * scale, lo[A + c]), hi[A + c])
+                                # extrapolated where the center lies outside, as OpenGL does; a
+                                # channel equal at the three vertices is that value everywhere
+                                pix[c] = lo[A + c] if lo[A + c] == hi[A + c] else (row[A + c] + k * gx[A + c]) * scale
                             lit = True
                         sdepth[yy, x, s] = z
                         sid[yy, x, s] = ids[t]
