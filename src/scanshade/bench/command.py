@@ -48,6 +48,21 @@ def _tessellations(ctx, param, value):
 
 
 
+def _sample_counts(ctx, param, value):
+    from scanshade.scene.model import SAMPLE_COUNTS
+
+    if value.strip() == "all":
+        return SAMPLE_COUNTS
+    try:
+        counts = [int(v) for v in value.split(",") if v.strip()]
+    except ValueError:
+        counts = []
+    if not counts or any(n not in SAMPLE_COUNTS for n in counts):
+        raise click.BadParameter(f"expected 'all' or a comma-separated list of {', '.join(map(str, SAMPLE_COUNTS))}, "
+                                 f"got {value!r}")
+    return tuple(sorted(set(counts)))
+
+
 def _with_progress(total, work):
     """work(on_step) under a progress bar of `total` steps."""
     with click.progressbar(length=total, label="bench", file=sys.stderr,
@@ -63,12 +78,13 @@ def _with_progress(total, work):
     return result
 
 
-def _run_with_progress(scene, modes, tessellations, size, stepping, repeat):
+def _run_with_progress(scene, modes, tessellations, size, stepping, repeat, samples):
     from scanshade.bench.run import bench_steps, run_bench
 
-    return _with_progress(bench_steps(modes, tessellations, repeat),
+    return _with_progress(bench_steps(modes, tessellations, repeat, samples),
                           lambda on_step: run_bench(scene, modes=modes, tessellations=tessellations, size=size,
-                                                    stepping=stepping, repeat=repeat, on_step=on_step))
+                                                    stepping=stepping, repeat=repeat, samples=samples,
+                                                    on_step=on_step))
 
 
 def _write_outputs(result, json_path, plot_path, plot):
@@ -111,13 +127,16 @@ def _stepping_study(repeat, json_path, plot_path):
 @click.option("--stepping", type=click.Choice(STEPPING_WAYS + ("all",)),
               help="The rasterizer's stepping for the modes measured (default: the scene's); 'all': instead, "
                    "each way's time and error against exact interpolation as spans grow to 16384 px.")
+@click.option("--samples", default="1", show_default=True, callback=_sample_counts, metavar="N[,N...]|all",
+              help="Samples a pixel for each mode (1, 4, 8, 16, or 'all'): the outline's pixels are measured "
+                   "against their exact, area-covered colors.")
 @click.option("--repeat", default=5, show_default=True, type=click.IntRange(min=1),
               help="Timed renders per mode and tessellation (after one warm-up).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Write every measurement to this JSON file.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
               help="Draw time against error to this PNG (needs the 'plot' extra: matplotlib).")
-def bench(scene, modes, tessellations, size, stepping, repeat, json_path, plot_path):
+def bench(scene, modes, tessellations, size, stepping, samples, repeat, json_path, plot_path):
     """Time flat, Gouraud and Phong shading and measure their error against an exact reference.
 
     SCENE's first object is measured and drawn alone (a sphere, torus,
@@ -131,6 +150,7 @@ def bench(scene, modes, tessellations, size, stepping, repeat, json_path, plot_p
       scanshade bench --plot tradeoff.png
       scanshade bench benchmarks/bench_teapot.toml --tessellations 4,8,16,32 --json teapot.json
       scanshade bench --stepping all --plot stepping.png
+      scanshade bench --modes gouraud,phong --samples all --plot edges.png
     """
     from scanshade.errors import ScanshadeError
 
@@ -154,7 +174,7 @@ def bench(scene, modes, tessellations, size, stepping, repeat, json_path, plot_p
 
         loaded = load_scene(scene if scene is not None else builtin_bench_scene())
         measured_kind(loaded)   # before any work: is the first object measurable?
-        result = _run_with_progress(loaded, modes, tessellations, size, stepping, repeat)
+        result = _run_with_progress(loaded, modes, tessellations, size, stepping, repeat, samples)
     except ScanshadeError as error:
         fail(str(error))
     click.echo(text_table(result))

@@ -122,10 +122,15 @@ def measured_kind(scene) -> str:
 
 def pixel_rays(camera, width: int, height: int):
     """Eye-space points of each pixel center's ray on the near and far planes, (H, W, 3) each."""
-    _, proj = transform.camera_matrices(camera, width, height)
     ndc_x = (np.arange(width) + 0.5) * (2.0 / width) - 1.0
     ndc_y = ((np.arange(height) + 0.5) * (2.0 / height) - 1.0)[::-1]   # image row 0 is the top
     x, y = np.meshgrid(ndc_x, ndc_y)
+    return _unprojected(camera, width, height, x, y)
+
+
+def _unprojected(camera, width, height, x, y):
+    """Eye-space points of the rays through normalized device coordinates (x, y), near and far."""
+    _, proj = transform.camera_matrices(camera, width, height)
     inverse = np.linalg.inv(proj)
 
     def unproject(z_ndc):
@@ -135,12 +140,18 @@ def pixel_rays(camera, width: int, height: int):
     return unproject(-1.0), unproject(1.0)
 
 
-def ray_setup(scene) -> RaySetup:
-    """Every pixel center's ray, taken into the first object's space."""
+def ray_setup(scene, points=None) -> RaySetup:
+    """Every pixel center's ray, taken into the first object's space; or, with points ((M, 2) window
+    x and image-order y, in pixels), the rays through those points."""
     r, obj = scene.render, scene.objects[0]
     view, proj = transform.camera_matrices(scene.camera, r.width, r.height)
     modelview = view @ transform.model_matrix(obj.translate, obj.rotate, obj.scale)
-    near, far = (p.reshape(-1, 3) for p in pixel_rays(scene.camera, r.width, r.height))
+    if points is None:
+        rays = pixel_rays(scene.camera, r.width, r.height)
+    else:
+        rays = _unprojected(scene.camera, r.width, r.height, points[:, 0] * (2.0 / r.width) - 1.0,
+                            1.0 - points[:, 1] * (2.0 / r.height))
+    near, far = (p.reshape(-1, 3) for p in rays)
     inverse = np.linalg.inv(modelview)
     origin = near @ inverse[:3, :3].T + inverse[:3, 3]
     span = (far - near) @ inverse[:3, :3].T
@@ -663,3 +674,72 @@ def discontinuities(points, normals, covered, directions):
             pair = both & ((np.abs(along) > 16.0 * across) | (_dot(normals, other_n) < cos_crease))
         edges |= pair | _shifted(pair, -dy, -dx, False)
     return edges
+
+
+# --- the exact picture of the edges: area coverage ------------------------------------
+
+AREA_SUBPIXELS = 16   # 16 x 16 rays a pixel: coverage in steps of 1/256, the 8-bit quantization's
+
+
+def area_points(n: int = AREA_SUBPIXELS) -> np.ndarray:
+    """(n * n, 2) positions in the unit pixel: the n x n grid's cells, each point moved within its
+    cell so that no two points share an x or a y (an n-rooks pattern): a straight edge along either
+    axis is then resolved in steps of 1/n^2, not 1/n."""
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    x = (i + (j + 0.5) / n) / n
+    y = (j + (i + 0.5) / n) / n
+    return np.column_stack((x.reshape(-1), y.reshape(-1)))
+
+
+@dataclass
+class EdgeReference:
+    """The exact picture where the outline crosses pixels: each pixel's color the mean over its area.
+
+    mask: (H, W) the pixels the outline covers in part (0 < coverage < 1);
+    color: (H, W, 3) their exact colors (elsewhere the point reference's);
+    coverage: (H, W) the covered fraction of every pixel near the outline.
+    """
+
+    mask: np.ndarray
+    color: np.ndarray
+    coverage: np.ndarray
+    seconds: float = 0.0
+
+
+def edge_reference(scene, reference: Reference, n: int = AREA_SUBPIXELS) -> EdgeReference | None:
+    """The area-exact colors of the outline's pixels, by n x n rays a pixel (area_points) over the
+    pixels within two of the point reference's outline; None for the teapot, whose hits are
+    searched, not solved."""
+    if measured_kind(scene) not in ("sphere", "torus", "plane"):
+        return None
+    t0 = time.perf_counter()
+    near_outline = _dilate(_dilate(_outline(reference.covered)))
+    ys, xs = np.nonzero(near_outline)
+    sub = area_points(n)
+    px = xs[:, None] + sub[None, :, 0]
+    py = ys[:, None] + sub[None, :, 1]
+    rays = ray_setup(scene, np.column_stack((px.reshape(-1), py.reshape(-1))))
+    s, normals, _ = _candidates(scene, rays, TEAPOT_START_GRID)
+    hits = _first_visible(scene, rays, s, normals)
+    idx, color, _, _, _ = _shade(scene, rays, hits)
+    rgb = np.empty((len(hits.covered), 3))
+    rgb[:] = scene.render.background
+    rgb[idx] = color
+    per_pixel = rgb.reshape(len(xs), n * n, 3).mean(axis=1)
+    fraction = hits.covered.reshape(len(xs), n * n).mean(axis=1)
+    coverage = reference.covered.astype(np.float64)
+    coverage[ys, xs] = fraction
+    exact = reference.color.copy()
+    exact[ys, xs] = per_pixel
+    mask = (coverage > 0.0) & (coverage < 1.0)
+    return EdgeReference(mask=mask, color=exact, coverage=coverage, seconds=time.perf_counter() - t0)
+
+
+def _outline(covered):
+    """Pixels with a 4-neighbour of the other coverage."""
+    edge = np.zeros_like(covered)
+    edge[1:] |= covered[1:] != covered[:-1]
+    edge[:-1] |= covered[1:] != covered[:-1]
+    edge[:, 1:] |= covered[:, 1:] != covered[:, :-1]
+    edge[:, :-1] |= covered[:, 1:] != covered[:, :-1]
+    return edge

@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scanshade.bench.metrics import SPECULAR_THRESHOLD, compare
-from scanshade.bench.reference import measured_kind, reference_image
+from scanshade.bench.metrics import SPECULAR_THRESHOLD, compare, region_errors
+from scanshade.bench.reference import AREA_SUBPIXELS, edge_reference, measured_kind, reference_image
 from scanshade.pipeline import RenderStats, render
 
 MODES = ("flat", "gouraud", "phong")
@@ -48,21 +48,26 @@ TARGET_RMSE = 1.0 / 255.0
 
 @dataclass(frozen=True)
 class Variant:
-    """One way of shading: a mode, and for flat where the face is lit."""
+    """One way of shading: a mode, for flat where the face is lit, and the samples a pixel."""
 
     name: str
     shading: str
     flat_at: str | None = None
+    samples: int = 1
 
 
-def variants(modes) -> list[Variant]:
-    """The variants measured for the given modes; flat is measured both ways."""
+def variants(modes, samples=(1,)) -> list[Variant]:
+    """The variants measured for the given modes and sample counts; flat is measured both ways.
+    A variant of more than one sample is named after them: gouraud-4x."""
     out = []
-    for mode in modes:
-        if mode == "flat":
-            out += [Variant("flat-provoking", "flat", "provoking_vertex"), Variant("flat-centroid", "flat", "centroid")]
-        else:
-            out.append(Variant(mode, mode))
+    for n in samples:
+        suffix = f"-{n}x" if n > 1 else ""
+        for mode in modes:
+            if mode == "flat":
+                out += [Variant("flat-provoking" + suffix, "flat", "provoking_vertex", n),
+                        Variant("flat-centroid" + suffix, "flat", "centroid", n)]
+            else:
+                out.append(Variant(mode + suffix, mode, None, n))
     return out
 
 
@@ -97,7 +102,7 @@ def tessellated(scene, n: int):
 
 
 def shaded(scene, variant: Variant):
-    changes = {"shading": variant.shading}
+    changes = {"shading": variant.shading, "samples": variant.samples}
     if variant.flat_at is not None:
         changes["flat_at"] = variant.flat_at
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **changes))
@@ -121,12 +126,17 @@ def _spread(samples) -> dict[str, float]:
     return {"median": statistics.median(samples), "min": min(samples), "max": max(samples)}
 
 
-def measure_error(scene, reference) -> dict:
-    """One variant at one tessellation, rendered once: warm-up time, counts and errors."""
+def measure_error(scene, reference, edges=None) -> dict:
+    """One variant at one tessellation, rendered once: warm-up time, counts and errors; with edges
+    (bench/reference.py: edge_reference) also the error on the outline's pixels against their
+    exact, area-covered colors ("edge")."""
     image, stats, warmup = _timed(scene)
+    error = compare(image, reference, render_coverage(scene, image))
+    if edges is not None:
+        error["edge"] = region_errors(image, edges.color, edges.mask)
     return {"triangles": stats.triangles, "clipped_triangles": stats.clipped_triangles,
-            "fragments": stats.fragments, "warmup_seconds": warmup,
-            "error": compare(image, reference, render_coverage(scene, image))}
+            "fragments": stats.fragments, "warmup_seconds": warmup, "samples": scene.render.samples,
+            "error": error}
 
 
 def timing_rounds(scenes: dict, repeat: int, step, seed: int = 0) -> dict:
@@ -147,16 +157,19 @@ def timing_rounds(scenes: dict, repeat: int, step, seed: int = 0) -> dict:
     return out
 
 
-def bench_steps(modes, tessellations, repeat: int) -> int:
+def bench_steps(modes, tessellations, repeat: int, samples=(1,)) -> int:
     """How many steps run_bench reports: first calls, the reference, each configuration, each round."""
-    return 2 + len(variants(modes)) * len(tessellations) + repeat
+    return 2 + len(variants(modes, samples)) * len(tessellations) + repeat
 
 
 def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=None, stepping=None,
-              repeat: int = DEFAULT_REPEAT, on_step=None) -> dict:
+              repeat: int = DEFAULT_REPEAT, samples=(1,), on_step=None) -> dict:
     """Benchmark the scene's first object; returns a JSON-ready dict.
 
     stepping: the rasterizer's way ([render] stepping), None the scene's.
+    samples: the sample counts each mode is measured with; the outline's
+    pixels are then also measured against their exact area-covered colors
+    (the sphere, torus and plane: error["edge"]).
     on_step(label) is called before each of bench_steps(...) steps, for a
     progress bar.
     """
@@ -166,16 +179,17 @@ def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=N
     coarsest = min(tessellations)
     step("first calls")
     # Before anything else runs its kernels: each variant's first render, compile (or cache load) included.
-    first = {v.name: _timed(shaded(tessellated(scene, coarsest), v))[2] for v in variants(modes)}
+    first = {v.name: _timed(shaded(tessellated(scene, coarsest), v))[2] for v in variants(modes, samples)}
     step("reference")
     reference = reference_image(scene)
+    edges = edge_reference(scene, reference)
     scenes, rows = {}, {}
-    for variant in variants(modes):
+    for variant in variants(modes, samples):
         for n in sorted(tessellations):
             step(f"{variant.name} N={n}")
             key = (variant.name, n)
             scenes[key] = shaded(tessellated(scene, n), variant)
-            rows[key] = {"mode": variant.name, "tessellation": n, **measure_error(scenes[key], reference)}
+            rows[key] = {"mode": variant.name, "tessellation": n, **measure_error(scenes[key], reference, edges)}
     for key, seconds in timing_rounds(scenes, repeat, step).items():
         rows[key]["seconds"] = seconds
     compile_s = {name: max(first[name] - rows[(name, coarsest)]["seconds"]["total"]["median"], 0.0)
@@ -190,8 +204,11 @@ def run_bench(scene, *, modes=MODES, tessellations=DEFAULT_TESSELLATIONS, size=N
         "modes": list(modes),
         "tessellations": sorted(tessellations),
         "machine": machine(),
+        "samples": list(samples),
         "reference": {"seconds": reference.seconds, "covered_pixels": int(reference.covered.sum()),
-                      "highlight_pixels": int((reference.covered & (reference.specular > SPECULAR_THRESHOLD)).sum())},
+                      "highlight_pixels": int((reference.covered & (reference.specular > SPECULAR_THRESHOLD)).sum()),
+                      "edge_pixels": int(edges.mask.sum()) if edges is not None else None,
+                      "edge_seconds": edges.seconds if edges is not None else None},
         "compile_seconds": compile_s,
         "results": results,
         "target": reaching(results, TARGET_RMSE),
@@ -257,7 +274,8 @@ def to_json(bench: dict) -> str:
 # --- tables -----------------------------------------------------------------------
 
 _COLUMNS = ("mode", "N", "triangles", "total ms", "min-max ms", "geometry", "raster", "shade",
-            "RMSE", "max", "PSNR dB", "highlight RMSE", "silhouette RMSE", "silhouette px")
+            "RMSE", "max", "PSNR dB", "highlight RMSE", "silhouette RMSE (point-sampled)", "silhouette px",
+            "edge RMSE (area)")
 
 
 def _cells(row) -> list[str]:
@@ -267,7 +285,8 @@ def _cells(row) -> list[str]:
             f"{ms(t['total']['min'])}-{ms(t['total']['max'])}",
             *(ms(t[stage]["median"]) for stage in STAGES),
             _g(e["interior"]["rmse"]), _g(e["interior"]["max"]), f"{e['interior']['psnr']:.1f}",
-            _g(e["highlight"]["rmse"]), _g(e["silhouette"]["rmse"]), str(e["silhouette"]["pixels"])]
+            _g(e["highlight"]["rmse"]), _g(e["silhouette"]["rmse"]), str(e["silhouette"]["pixels"]),
+            _g(e["edge"]["rmse"]) if "edge" in e else "-"]
 
 
 def _g(x: float) -> str:
@@ -279,7 +298,9 @@ def _header(bench: dict) -> list[str]:
     lines = [f"{bench['scene']}: {bench['primitive']} at {bench['size'][0]}x{bench['size'][1]}, "
              f"{bench['stepping']} stepping, median of {bench['repeat']} renders (shuffled rounds) after a warm-up",
              f"reference: {ref['covered_pixels']:,} pixels on the object "
-             f"({ref['highlight_pixels']:,} in the highlight), {ref['seconds']:.2f} s",
+             f"({ref['highlight_pixels']:,} in the highlight), {ref['seconds']:.2f} s"
+             + (f"; {ref['edge_pixels']:,} outline pixels area-exact ({AREA_SUBPIXELS} x {AREA_SUBPIXELS} rays each), "
+                f"{ref['edge_seconds']:.2f} s" if ref.get("edge_pixels") is not None else ""),
              "first-call overhead (JIT compile or kernel cache load): "
              + ", ".join(f"{m} {s:.2f} s" for m, s in bench["compile_seconds"].items())]
     return lines
@@ -302,7 +323,9 @@ def text_table(bench: dict) -> str:
     widths = [max(len(row[i]) for row in rows) for i in range(len(_COLUMNS))]
     table = ["  ".join(cell.ljust(w) if i == 0 else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths)))
              for row in rows]
-    note = "times: median per stage, total wall time; errors: interior pixels unless named (linear 0..1)"
+    note = ("times: median per stage, total wall time; errors: interior pixels unless named (linear 0..1); "
+            "silhouette: against the reference's one ray a pixel center; edge: the outline's pixels against "
+            "their exact, area-covered colors")
     return "\n".join(_header(bench) + [""] + table + ["", note] + _target_lines(bench))
 
 
