@@ -49,10 +49,13 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
     """
     t = time.perf_counter()
     lighting = Lighting(scene, view, features)
-    if lighting.features & plan.EFFECTS:   # shadows, textures, transparency: passes of their own
+    # Phong's plain kernel takes vertex colors for every part or for none: parts of both kinds (a
+    # file's) are lit as fragments, each face knowing whether its part has colors.
+    mixed = mode == "phong" and len({len(p.colors) > 0 for p in parts}) > 1
+    if lighting.features & plan.EFFECTS or mixed:   # shadows, textures, transparency: passes of their own
         from scanshade.effects.passes import render_effects, wants_effects
 
-        if wants_effects(mode, lighting.features):
+        if mixed or wants_effects(mode, lighting.features):
             if lighting.features & plan.TRANSPARENCY:
                 _refuse(scene, "transparency", samples=False, alpha=scene.render.alpha)
             stats.add("shade", t)

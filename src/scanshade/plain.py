@@ -207,11 +207,10 @@ def draw_lines_mode(mode, parts, scene, stats) -> np.ndarray:
 
 def _phong_multisampled(parts, lighting, stats, color, cover):
     """Phong multisampled: one fragment per pixel and primitive (raster/multisample.py), each lit at
-    the pixel's center with its own normal and position (shading/terms.py: shade_fragments), so a
-    silhouette pixel mixes its primitives' colors, not their attributes; then resolved."""
+    the pixel's center with its own normal and position by the single-sampled kernel
+    (shading/pixels.py: shade_pixels), so a silhouette pixel mixes its primitives' colors, not
+    their attributes; then resolved."""
     from scanshade.raster.multisample import multisample_fragments, resolve_fragments
-    from scanshade.raster.tasks import blocks
-    from scanshade.shading.terms import FRAGMENT_BLOCK, no_visibility, shade_fragments
 
     scene = lighting.scene
     r = scene.render
@@ -230,16 +229,15 @@ def _phong_multisampled(parts, lighting, stats, color, cover):
         perspective=r.interpolation == "perspective", stepping=r.stepping)
     stats.fragments += n
     t = stats.add("raster", t)
-    shaded = np.empty((n, 3), np.float32)
-    if n:
-        face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
-        materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
-        face_colored = np.concatenate([np.full(len(p.faces), len(p.colors) > 0) for p in parts])
-        call_variant(shade_fragments, 13, f_attr[:n], f_face[:n], face_material.astype(np.int64),
-                     np.concatenate([p.back for p in parts]), np.vstack([p.face_normals for p in parts]),
-                     face_colored, materials, 6 if colored else 0, lighting.lights, lighting.ambient,
-                     np.full(len(scene.lights), -1, np.int64), no_visibility(n), np.ones((1, 4), np.float32),
-                     plan.kernel_bits(lighting.features), shaded, work=blocks(n, FRAGMENT_BLOCK))
+    # the fragments' planes are rows of a frame: the single-sampled kernel lights them as one
+    face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
+    materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
+    lit = np.empty((f_attr.shape[0], r.width, 3), np.float32)
+    call_variant(shade_pixels, 8, f_attr, f_face.reshape(-1, r.width), face_material,
+                 np.concatenate([p.back for p in parts]), np.vstack([p.face_normals for p in parts]), materials,
+                 lighting.lights, lighting.ambient, plan.kernel_bits(lighting.features), background_rgb(scene), lit,
+                 lanes(len(lit)))
+    shaded = lit.reshape(-1, 3)[:n]
     resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples, background_rgb(scene).astype(np.float64),
                       True, color, cover if cover is not None else np.zeros((0, 0), np.float32))
     stats.add("shade", t)

@@ -279,3 +279,21 @@ def test_the_gltf_sample_has_a_part_of_each_kind():
     assert sum("texture" in p for p in parts) == 2
     assert sum("two-sided" in p for p in parts) == 1   # the leaf; the others cull their back faces
     assert scanshade.render(scanshade.studio(sample, size=(64, 48))).max() > 0.5
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_a_part_with_vertex_colors_beside_one_without_is_lit_by_each_ones_own(tmp_path, samples):
+    scene = trimesh.Scene()
+    colored = trimesh.Trimesh(QUAD, QUAD_FACES, process=False,
+                              vertex_colors=np.tile([51, 204, 77, 255], (4, 1)).astype(np.uint8))
+    plain = _quad(PBRMaterial(baseColorFactor=[128, 64, 255, 255], metallicFactor=0.0, roughnessFactor=1.0))
+    _place(scene, colored, "colored", "colored", -1.0, 0.0)
+    _place(scene, plain, "plain", "plain", 1.0, 0.0)
+    scene.export(tmp_path / "mixed.glb")
+    _render(tmp_path, "mixed.glb", shading="phong")   # writes mixed.glb.toml
+    frame = scanshade.render(scanshade.load_scene(tmp_path / "mixed.glb.toml"), samples=samples)
+    # COLOR_0 is linear: shown as its display value, the whole diffuse color (n.l = 1, no ambient)
+    np.testing.assert_allclose(_at(frame, -1.0, 0.0), _display(np.array([51, 204, 77]) / 255.0), atol=2e-6)
+    # the other part's own material: its base color, and the dielectric's 0.04 highlight at n.h = 1
+    np.testing.assert_allclose(_at(frame, 1.0, 0.0), np.clip(_display(np.array([128, 64, 255]) / 255.0) + 0.04, 0, 1),
+                               atol=2e-6)

@@ -151,6 +151,6 @@ def test_fragments_are_one_per_pixel_and_primitive_with_the_samples_each_holds()
     np.add.at(held, pixels, f_weight[:n])
     # every covered sample is held by one fragment of its pixel, and no pixel lists a primitive twice
     np.testing.assert_array_equal(held.reshape(H, W), np.round(cover * 8).astype(np.int64))
-    assert len(set(zip(pixels.tolist(), f_face[:n].tolist()))) == n
+    assert len(set(zip(pixels.tolist(), f_face[:n].tolist()))) == n and (f_face[n:] == -1).all()
     assert f_weight[:n].min() >= 1 and count.max() <= 8
     assert ((depth == 1.0) == (np.round(cover * 8) < 8)).all()   # the farthest sample: 1 where one is uncovered

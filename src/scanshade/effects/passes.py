@@ -50,7 +50,7 @@ from scanshade.errors import SceneError
 from scanshade.frame import background_rgb, cleared_frame, flat_inputs, unlit_colors, window
 from scanshade.geometry.clip import clip_triangles
 from scanshade.raster import framebuffer
-from scanshade.raster.multisample import fragment_pixels, multisample_fragments, resolve_fragments
+from scanshade.raster.multisample import fragment_pixels, fragment_rows, multisample_fragments, resolve_fragments
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
@@ -366,7 +366,7 @@ def _opaque_pass_ms(ctx, items, color, stats, cover):
         perspective=r.interpolation == "perspective", stepping=r.stepping, depth=depth)
     stats.fragments += n
     t = stats.add("raster", t)
-    shaded, _ = _shade(ctx, batch, np.ascontiguousarray(f_attr[:n]), np.ascontiguousarray(f_face[:n]),
+    shaded, _ = _shade(ctx, batch, fragment_rows(f_attr, n), np.ascontiguousarray(f_face[:n]),
                        fragment_pixels(pix_start, pix_count, n))
     resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples,
                       background_rgb(ctx.scene).astype(np.float64), False, color,

@@ -492,8 +492,9 @@ def _file_part(geometry, transform: np.ndarray, name: str, label: str) -> FilePa
     if image is not None and look is not None and look.alpha_mode == "OPAQUE":
         image = image.copy()
         image[..., 3] = 1.0   # glTF's OPAQUE: the texture's alpha is not used
+    gltf = label.lower().endswith((".glb", ".gltf"))   # whose COLOR_0 is linear, with a material or without
     mesh = Mesh(positions=positions, faces=faces, normals=normals, uvs=_file_uvs(visual, n),
-                colors=_file_colors(visual, n, look), image=image)
+                colors=_file_colors(visual, n, look, gltf), image=image)
     face_colors = _file_face_colors(visual, len(faces))
     if face_colors is not None:   # a color per face: the face gets corners of its own
         mesh = _unshared(mesh, face_colors)
@@ -551,7 +552,7 @@ def _file_image(visual, label: str):
         return None
 
 
-def _file_colors(visual, n_vertices: int, look):
+def _file_colors(visual, n_vertices: int, look, linear: bool = False):
     """The part's vertex colors in 0..1 as the equation takes them: a glTF's COLOR_0 (kept by trimesh
     beside a material) converted from linear, and scaled as its material says; None without them."""
     kind = getattr(visual, "kind", None)
@@ -562,11 +563,11 @@ def _file_colors(visual, n_vertices: int, look):
     else:
         return None
     colors = _unit_colors(colors, n_vertices)
-    if colors is None or look is None:
-        return colors
-    if look.linear_colors:
+    if colors is None:
+        return None
+    if linear or (look is not None and look.linear_colors):
         colors = to_display(colors)
-    return colors * np.asarray(look.color_scale)
+    return colors if look is None else colors * np.asarray(look.color_scale)
 
 
 def _file_face_colors(visual, n_faces: int):

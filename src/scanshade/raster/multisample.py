@@ -47,16 +47,22 @@ samples show them. Bands reserve their slots of the list from a shared
 counter, so where a band's fragments lie depends on the threads, but not
 what a pixel's are nor their order: the resolve (resolve_fragments) sums
 each pixel's fragments in that order, and frames are the same on any
-number of threads. The list has room for 1.25 fragments a pixel (every
-pixel once, a quarter more for the edges); a frame of more is drawn again
-with room for all. A fragment is K float32 attributes, its face and its
-count: 32 bytes for Phong's six, 83 MB at 1920x1080, 330 MB at 3840x2160.
+number of threads. The list is laid out as rows of the frame's width in
+row planes, as a single-sampled Phong frame is, so the same vector kernel
+lights it (shading/pixels.py: shade_pixels). It has room for 1.25
+fragments a pixel (every pixel once, a quarter more for the edges); a
+frame of more is drawn again with room for all. A fragment is K float32
+attributes, its face and its count: 32 bytes for Phong's six, 83 MB at
+1920x1080, 330 MB at 3840x2160.
 
 Memory: a band's samples are band-local, BAND rows x width x S of depth
 (float32), id (int32) and the color (C float32), one set a lane: 16 x 1920
 x 4 x 20 bytes = 2.5 MB at 1920 px and 4 samples, 9.8 MB at 16. A band is
 resolved (its samples averaged into the frame) by the lane that drew it,
 while it is still in cache, so a frame needs no full-screen sample buffer.
+Each row of a band keeps the range of pixels its triangles' spans touched:
+only those are cleared for the next band and resolved from their samples;
+the rest of the row is the background, written straight to the frame.
 """
 
 from __future__ import annotations
@@ -173,9 +179,9 @@ def _step_samples(y, ms, n_samples, maj, bot, top):
 
 @njit(cache=True, inline="always")
 def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, width, anchored, pattern,
-             scratch, ms, sdepth, sid, scolor):
-    """Triangle t's samples in rows [band_y0, band_y1) depth-tested into the band's sample buffers;
-    returns the samples written."""
+             scratch, ms, sdepth, sid, scolor, touched):
+    """Triangle t's samples in rows [band_y0, band_y1) depth-tested into the band's sample buffers,
+    each row's span added to the row's touched range; returns the samples written."""
     vals, gx, gy, row, lo, hi, steps, pix = scratch
     ql, qr, dz = ms[7], ms[8], ms[9]
     v0, v1, v2 = sort_by_y(xs, ys, tris[t, 0], tris[t, 1], tris[t, 2])
@@ -201,6 +207,8 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective
                 ready = True
             _anchor(xs, ys, v0, v1, v2, det, x_begin, y, vals, row)
             yy = y - band_y0
+            touched[yy, 0] = min(touched[yy, 0], x_begin)
+            touched[yy, 1] = max(touched[yy, 1], x_end)
             length = x_end - x_begin if anchored else BLOCK
             xb = x_begin
             while xb < x_end:
@@ -236,36 +244,55 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _draw_band_ms(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, scratch, ms,
-                  sdepth, sid, scolor):
+                  sdepth, sid, scolor, touched):
     """The triangles `band` drawn into the band's sample buffers: one call a band (raster/scanline.py)."""
     width = sdepth.shape[1]
     written = 0
     for t in band:
         written += _walk_ms(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, width, anchored, pattern,
-                            scratch, ms, sdepth, sid, scolor)
+                            scratch, ms, sdepth, sid, scolor, touched)
     return written
 
 
 @njit(cache=True, inline="always")
-def _clear_samples(rows, background, sdepth, sid, scolor):
-    for yy in range(rows):
-        for x in range(sdepth.shape[1]):
+def _clear_samples(background, sdepth, sid, scolor, touched):
+    """The samples the last band touched cleared (a fresh buffer's touched range is every pixel),
+    and the touched ranges emptied for the next band."""
+    width = sdepth.shape[1]
+    for yy in range(sdepth.shape[0]):
+        for x in range(touched[yy, 0], touched[yy, 1]):
             for s in range(sdepth.shape[2]):
                 sdepth[yy, x, s] = 1.0
                 sid[yy, x, s] = -1
                 for c in range(scolor.shape[3]):
                     scolor[yy, x, s, c] = background[c]
+        touched[yy, 0], touched[yy, 1] = width, 0
 
 
 @njit(cache=True, inline="always")
-def _resolve(y0, y1, flip, sid, scolor, color, cover):
+def _fresh_touched(width):
+    """Touched ranges of a new lane's buffers: every pixel, since np.empty holds anything."""
+    touched = np.empty((BAND, 2), np.int64)
+    for yy in range(BAND):
+        touched[yy, 0], touched[yy, 1] = 0, width
+    return touched
+
+
+@njit(cache=True, inline="always")
+def _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover):
     """The band's pixels: the mean of their samples (float64 sums in sample order), and the fraction
-    of their samples covered."""
+    of their samples covered; a pixel no triangle touched is the background."""
     height, width, n_samples = color.shape[0], color.shape[1], sid.shape[2]
     for y in range(y0, y1):
         yy = y - y0
         r = height - 1 - y if flip else y
         for x in range(width):
+            if x < touched[yy, 0] or x >= touched[yy, 1]:
+                for c in range(color.shape[2]):
+                    color[r, x, c] = background[c]
+                if cover.shape[0] > 0:
+                    cover[r, x] = 0.0
+                continue
             for c in range(color.shape[2]):
                 total = 0.0
                 for s in range(n_samples):
@@ -293,13 +320,15 @@ def ms_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, flip, anchored, pat
         sdepth = np.empty((BAND, width, n_samples), np.float32)
         sid = np.empty((BAND, width, n_samples), np.int32)
         scolor = np.empty((BAND, width, n_samples, color.shape[2]), np.float32)
+        touched = _fresh_touched(width)
         b = take(bands)
         while b < written.shape[0]:
             y0, y1 = b * BAND, min((b + 1) * BAND, height)
-            _clear_samples(y1 - y0, background, sdepth, sid, scolor)
+            _clear_samples(background, sdepth, sid, scolor, touched)
             written[b] = _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs,
-                                       tris, ids, perspective, anchored, pattern, scratch, ms, sdepth, sid, scolor)
-            _resolve(y0, y1, flip, sid, scolor, color, cover)
+                                       tris, ids, perspective, anchored, pattern, scratch, ms, sdepth, sid, scolor,
+                                       touched)
+            _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover)
             b = take(bands)
     return written.sum()
 
@@ -325,26 +354,33 @@ def _slots(sid, yy, x, n_samples, slot):
 
 
 @njit(cache=True, inline="always")
-def _band_fragments(y0, y1, sdepth, sid, sattr, slot, counter, f_attr, f_face, f_weight, pix_start, pix_count,
-                    pix_depth):
+def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight, pix_start,
+                    pix_count, pix_depth):
     """The band's fragments, one per pixel and primitive, listed in slots reserved from counter:
-    each with the attributes of the first sample it holds, its primitive and its sample count, and
+    each with the attributes of the first sample it holds (in row planes: fragment k's channel c
+    at f_attr[k // W, c, k % W]), its primitive and its sample count, and
     each pixel's list contiguous, in the order of its samples. Returns the fragments found (none
     is written when the list would overflow; the caller then draws again with room for them all).
     pix_depth, unless empty, gets each pixel's farthest sample depth (1 where a sample is uncovered)."""
     width, n_samples, k_attr = sid.shape[1], sid.shape[2], sattr.shape[3]
     total = 0
     for y in range(y0, y1):
-        for x in range(width):
+        for x in range(touched[y - y0, 0], touched[y - y0, 1]):
             total += _slots(sid, y - y0, x, n_samples, slot)
     start = reserve(counter, total)
     if start + total > f_face.shape[0]:
         return total
+    planes = f_attr.shape[2]
     k = start
     for y in range(y0, y1):
         yy = y - y0
         for x in range(width):
             p = y * width + x
+            if x < touched[yy, 0] or x >= touched[yy, 1]:   # no triangle came near
+                pix_start[p], pix_count[p] = k, 0
+                if pix_depth.shape[0] > 0:
+                    pix_depth[p] = 1.0
+                continue
             n = _slots(sid, yy, x, n_samples, slot)
             if pix_depth.shape[0] > 0:
                 far = sdepth[yy, x, 0]
@@ -362,7 +398,7 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, counter, f_attr, f_face, f
                 if f_weight[k + r] == 0:
                     f_face[k + r] = sid[yy, x, s]
                     for c in range(k_attr):
-                        f_attr[k + r, c] = sattr[yy, x, s, c]
+                        f_attr[(k + r) // planes, c, (k + r) % planes] = sattr[yy, x, s, c]
                 f_weight[k + r] += 1
             k += n
     return total
@@ -386,13 +422,14 @@ def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, 
         sdepth = np.empty((BAND, width, n_samples), np.float32)
         sid = np.empty((BAND, width, n_samples), np.int32)
         sattr = np.empty((BAND, width, n_samples, k_attr), np.float32)
+        touched = _fresh_touched(width)
         b = take(bands)
         while b < found.shape[0]:
             y0, y1 = b * BAND, min((b + 1) * BAND, height)
-            _clear_samples(y1 - y0, nothing, sdepth, sid, sattr)
+            _clear_samples(nothing, sdepth, sid, sattr, touched)
             _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
-                          perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr)
-            found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, counter, f_attr, f_face, f_weight,
+                          perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr, touched)
+            found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight,
                                        pix_start, pix_count, pix_depth)
             b = take(bands)
     return found.sum()
@@ -435,8 +472,10 @@ def fragment_pixels(pix_start, pix_count, n: int) -> np.ndarray:
 def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, height, perspective=True,
                           stepping="incremental", depth=None):
     """The fragments of triangles drawn multisampled, one per pixel and primitive, to be shaded and
-    resolved (resolve_fragments): (attrs (N, K) float32, faces (N,) int32, weights (N,) int32 samples
-    held, pix_start, pix_count (height * width) of each pixel's fragments, window rows, N). depth, a
+    resolved (resolve_fragments): (attrs in row planes (rows, K, width) float32, fragment k at
+    [k // width, :, k % width], as a frame's planes are (Phong's vector kernel shades them as
+    one); faces (rows * width,) int32, -1 past the N fragments; weights, samples held; pix_start,
+    pix_count (height * width) of each pixel's fragments, window rows; N). depth, a
     (height, width) float32 array, gets each pixel's farthest sample depth (what transparency's
     lists are tested against)."""
     pattern = sample_pattern(samples)
@@ -449,16 +488,22 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
             bool(perspective), stepping == "anchored", pattern, band_start, band_tris, width)
     pix_start, pix_count = np.zeros(height * width, np.int64), np.zeros(height * width, np.int32)
     pix_depth = np.zeros(0, np.float32) if depth is None else depth.reshape(-1)
-    room = height * width + height * width // 4   # every pixel once, and a quarter more for edges
+    rows = height + height // 4   # every pixel once, and a quarter more for edges
     while True:
         counter = np.zeros(1, np.int64)
-        f_attr, f_face = np.empty((room, attrs.shape[1]), np.float32), np.empty(room, np.int32)
-        f_weight = np.empty(room, np.int32)
+        f_attr = np.empty((rows, attrs.shape[1], width), np.float32)
+        f_face, f_weight = np.empty(rows * width, np.int32), np.empty(rows * width, np.int32)
         n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count, pix_depth,
                                   lanes(len(band_start) - 1)))
-        if n <= room:
+        if n <= rows * width:
+            f_face[n:] = -1   # the rows' tail: no fragment
             return f_attr, f_face, f_weight, pix_start, pix_count, n
-        room = n   # a frame of more edges than room: drawn again, with room for them all
+        rows = -(-n // width)   # a frame of more edges than room: drawn again, with room for them all
+
+
+def fragment_rows(f_attr, n: int) -> np.ndarray:
+    """(n, K) float32: the attributes of multisample_fragments' n fragments, one row each."""
+    return np.ascontiguousarray(f_attr.transpose(0, 2, 1).reshape(-1, f_attr.shape[1])[:n])
 
 
 def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, background, cover=None,
