@@ -1,6 +1,6 @@
 """scanshade against Mesa's software OpenGL, side by side in one run.
 
-    python benchmarks/bench_opengl.py [--frames 50] [--rounds 3] [--goal] [--busy N] [--json results.json]
+    python benchmarks/bench_opengl.py [--frames 50] [--rounds 3] [--goal] [--busy N] [--samples 4] [--json results.json]
 
 For each case (a scene at a size) it times, as the median of --frames
 frames after a warm-up:
@@ -24,6 +24,10 @@ three cases the speed goals name (teapot at 640x480 and 1920x1080, the
 scanshade / llvmpipe (2 threads). --busy N keeps N other processes
 spinning on the CPU the whole time, a shared machine made repeatable:
 with 2 cores and --busy 1, every frame shares a core with another job.
+--samples 4 times both renderers multisampled: scanshade with [render]
+samples = 4, Mesa drawing into a 4-sample framebuffer object (RGBA8 and a
+24-bit depth, as its window buffer) resolved into the window buffer by
+glBlitFramebuffer within each frame.
 Needs libosmesa6 and libglu1-mesa (Debian) and PyOpenGL (the `reference` extra).
 """
 
@@ -87,6 +91,9 @@ def median_ms(draw, frames):
     return float(np.median(times) * 1e3)
 
 
+SAMPLES = int(os.environ.get("BENCH_SAMPLES", "1"))   # the workers' sample count (main() sets it)
+
+
 def scanshade_timer():
     """time(case, frames) -> {key: ms}: scanshade's gouraud and phong frames of a case."""
     import dataclasses
@@ -99,7 +106,7 @@ def scanshade_timer():
         image = np.empty((size[1], size[0], 3), np.float32)
         out = {}
         for mode in ("gouraud", "phong"):
-            s = dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading=mode,
+            s = dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading=mode, samples=SAMPLES,
                                                                         width=size[0], height=size[1]))
             out[f"{name} {size[0]}x{size[1]} {mode}"] = median_ms(lambda: scanshade.render(s, out=image), frames)
         return out
@@ -138,6 +145,7 @@ def _mesa_frame(GL, GLU, osmesa, scene, size):
     ctx = osmesa.OSMesaCreateContextExt(osmesa.OSMESA_RGBA, 24, 0, 0, None)
     osmesa.OSMesaMakeCurrent(ctx, buffer, GL.GL_UNSIGNED_BYTE, width, height)
     GL.glViewport(0, 0, width, height)
+    multisample = _multisample_framebuffer(GL, width, height) if SAMPLES > 1 else None
     GL.glEnable(GL.GL_DEPTH_TEST)
     GL.glClearColor(*[float(c) for c in scene.render.background], 0.0)
     GL.glMatrixMode(GL.GL_PROJECTION)
@@ -173,6 +181,8 @@ def _mesa_frame(GL, GLU, osmesa, scene, size):
         draws.append((obj, vbo, ibo, faces.size))
 
     def frame():
+        if multisample is not None:
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, multisample)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         for obj, vbo, ibo, count in draws:
             GL.glPushMatrix()
@@ -186,11 +196,28 @@ def _mesa_frame(GL, GLU, osmesa, scene, size):
             GL.glNormalPointer(GL.GL_FLOAT, 24, ctypes.c_void_p(12))
             GL.glDrawElements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, None)
             GL.glPopMatrix()
+        if multisample is not None:   # the resolve, into the window buffer
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, multisample)
+            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, 0)
+            GL.glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
         GL.glFinish()
 
     frame.keep_alive = (buffer, ctx)   # OSMesa draws into `buffer` through a raw pointer
     frame.make_current = lambda: osmesa.OSMesaMakeCurrent(ctx, buffer, GL.GL_UNSIGNED_BYTE, width, height)
     return frame
+
+
+def _multisample_framebuffer(GL, width, height):
+    fbo = GL.glGenFramebuffers(1)
+    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+    for storage, attachment in ((GL.GL_RGBA8, GL.GL_COLOR_ATTACHMENT0), (GL.GL_DEPTH_COMPONENT24, GL.GL_DEPTH_ATTACHMENT)):
+        rb = GL.glGenRenderbuffers(1)
+        GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
+        GL.glRenderbufferStorageMultisample(GL.GL_RENDERBUFFER, SAMPLES, storage, width, height)
+        GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, attachment, GL.GL_RENDERBUFFER, rb)
+    if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
+        raise SystemExit(f"no complete {SAMPLES}-sample framebuffer")
+    return fbo
 
 
 CONFIGS = {
@@ -321,18 +348,24 @@ def main():
     parser.add_argument("--goal", action="store_true", help="only the three cases of the speed goals")
     parser.add_argument("--busy", type=int, default=0, metavar="N",
                         help="keep N other processes spinning on the CPU meanwhile")
+    parser.add_argument("--samples", type=int, default=1, choices=(1, 4),
+                        help="samples a pixel for both renderers (llvmpipe offers 4 at most)")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--worker", choices=list(CONFIGS), help=argparse.SUPPRESS)
     args = parser.parse_args()
+    os.environ["BENCH_SAMPLES"] = str(args.samples)   # the workers inherit it
     cases = GOAL_CASES if args.goal else CASES
     if args.worker:
         serve(args.worker, cases)
         return
-    results = {"machine": machine(), "frames": args.frames, "rounds": args.rounds, "busy": args.busy}
+    global SAMPLES
+    SAMPLES = args.samples
+    results = {"machine": machine(), "frames": args.frames, "rounds": args.rounds, "busy": args.busy,
+               "samples": args.samples}
     results.update(run_rounds(args.frames, args.rounds, cases, args.goal, args.busy))
     results["load_average"] = os.getloadavg()[0]
     print(f"machine: {results['machine']}\nmedian of {args.frames} frames, median over {args.rounds} rounds "
-          f"(ratios: median of the rounds' ratios); {args.busy} spinning processes beside; "
+          f"(ratios: median of the rounds' ratios); {args.samples} sample(s) a pixel; {args.busy} spinning processes beside; "
           f"load average {results['load_average']:.2f}\n")
     print(table(results, cases))
     if args.json:
