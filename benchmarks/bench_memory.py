@@ -1,4 +1,4 @@
-"""Peak memory of one frame: the 200k-triangle sphere at 3840x2160.
+"""Peak memory of one frame: the 200k-triangle sphere at 3840x2160, with 1, 4 and 16 samples a pixel.
 
     python benchmarks/bench_memory.py
 
@@ -20,25 +20,29 @@ from scanshade.scene.load import scene_from_dict
 from pathlib import Path
 sys.path.insert(0, "benchmarks")
 from bench_opengl import SPHERE_200K
-mode = sys.argv[1]
+mode, samples = sys.argv[1], int(sys.argv[2])
 scene = scene_from_dict(SPHERE_200K, "sphere.toml", Path("."))
-scanshade.render(scene, shading=mode, size=(16, 16))
+scanshade.render(scene, shading=mode, size=(16, 16), samples=samples)
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-image = scanshade.render(scene, shading=mode, size=(3840, 2160))
+image = scanshade.render(scene, shading=mode, size=(3840, 2160), samples=samples)
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"mode": mode, "baseline_mb": base / 1024, "peak_mb": peak / 1024, "shape": list(image.shape)}))
+print(json.dumps({"mode": mode, "samples": samples, "baseline_mb": base / 1024, "peak_mb": peak / 1024,
+                  "shape": list(image.shape)}))
 """
 
 
 def main():
     rows = []
-    for mode in ("flat", "gouraud", "phong", "hidden-line"):
-        out = subprocess.run([sys.executable, "-c", WORKER, mode], capture_output=True, text=True, check=True)
+    runs = [(mode, 1) for mode in ("flat", "gouraud", "phong", "hidden-line")]
+    runs += [(mode, n) for n in (4, 16) for mode in ("gouraud", "phong")]
+    for mode, samples in runs:
+        out = subprocess.run([sys.executable, "-c", WORKER, mode, str(samples)], capture_output=True, text=True,
+                             check=True)
         rows.append(json.loads(out.stdout))
-    print("| mode | after import and warm-up | peak during the 3840x2160 frame |")
-    print("|---|---|---|")
+    print("| mode | samples | after import and warm-up | peak during the 3840x2160 frame |")
+    print("|---|---|---|---|")
     for r in rows:
-        print(f"| {r['mode']} | {r['baseline_mb']:.0f} MB | {r['peak_mb']:.0f} MB |")
+        print(f"| {r['mode']} | {r['samples']} | {r['baseline_mb']:.0f} MB | {r['peak_mb']:.0f} MB |")
 
 
 if __name__ == "__main__":

@@ -131,3 +131,16 @@ def test_inside_a_convex_model_the_samples_agree_with_one_sample(shading):
     # each sample holds its primitive's color at the pixel center: across a seam of a smooth
     # sphere two primitives' colors differ by less than the 8-bit step
     assert np.abs(four[..., :3] - one).max(axis=2)[inside].max() < 1.5 / 255
+
+
+def test_a_multisampled_frame_counts_its_samples_and_fragments_against_the_memory(monkeypatch):
+    from scanshade import frame
+
+    monkeypatch.setattr(frame, "_available_bytes", lambda: 1_500_000_000)
+    big = _scene(width=4000, height=4000, shading="gouraud")
+    frame.check_frame_memory(big)                                    # 1.0 GB of buffers: drawn
+    frame.check_frame_memory(replace(big, render=replace(big.render, samples=16)))   # band-local samples: small
+    phong = replace(big, render=replace(big.render, samples=16, shading="phong"))
+    with pytest.raises(SceneError, match=r"\[render\] width: a 4000x4000 frame needs about 2\.\d GB for its "
+                                         r"buffers; 1\.5 GB are available"):
+        frame.check_frame_memory(phong)

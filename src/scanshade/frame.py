@@ -149,6 +149,14 @@ def cleared_frame(scene) -> np.ndarray:
 FRAME_BYTES_PER_PIXEL = 64
 # A sample of a band's multisample buffers: depth, id and a float32 color.
 SAMPLE_BYTES = 20
+# Multisampled fragments shaded after rasterizing (Phong, the effects): 1.25 a pixel of up to
+# eleven float32 attributes, a face and a count (raster/multisample.py).
+FRAGMENT_BYTES_PER_PIXEL = 68
+
+
+def _has_effects(scene) -> bool:
+    return scene.render.shadows or any(o.texture or o.mesh.path is not None or o.material.alpha < 1
+                                       for o in scene.objects)
 
 
 def check_frame_memory(scene) -> None:
@@ -160,6 +168,8 @@ def check_frame_memory(scene) -> None:
         from numba import get_num_threads
 
         need += get_num_threads() * 16 * r.width * r.samples * SAMPLE_BYTES
+        if r.shading == "phong" or _has_effects(scene):   # the fragment list: 1.25 fragments a pixel
+            need += r.width * r.height * FRAGMENT_BYTES_PER_PIXEL
     available = _available_bytes()
     if available is not None and need > available:
         raise SceneError(scene.source, "render", "width",
