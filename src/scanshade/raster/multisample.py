@@ -397,8 +397,9 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, 
                     continue
                 if f_weight[k + r] == 0:
                     f_face[k + r] = sid[yy, x, s]
+                    plane_row, plane_col = (k + r) // planes, (k + r) % planes   # once a fragment, not a channel
                     for c in range(k_attr):
-                        f_attr[(k + r) // planes, c, (k + r) % planes] = sattr[yy, x, s, c]
+                        f_attr[plane_row, c, plane_col] = sattr[yy, x, s, c]
                 f_weight[k + r] += 1
             k += n
     return total
