@@ -144,3 +144,11 @@ def test_a_multisampled_frame_counts_its_samples_and_fragments_against_the_memor
     with pytest.raises(SceneError, match=r"\[render\] width: a 4000x4000 frame needs about 2\.\d GB for its "
                                          r"buffers; 1\.5 GB are available"):
         frame.check_frame_memory(phong)
+
+
+def test_explain_names_the_samples():
+    from scanshade.shading.plan import explain
+
+    assert "samples: 4 a pixel (OpenGL's standard pattern" in explain(_scene(samples=4))
+    assert "samples: 16 a pixel (Direct3D 11's standard pattern" in explain(_scene(samples=16))
+    assert "samples:" not in explain(_scene())

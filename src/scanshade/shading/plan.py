@@ -266,6 +266,10 @@ def explain(scene) -> str:
     r = scene.render
     lines = [f"mode: {r.shading}" + (f" ({r.interpolation} interpolation)" if r.shading in ("gouraud", "phong") else "")]
     lines.append(f"stepping: {r.stepping} ({_STEPPING[r.stepping]})")
+    if r.samples > 1:
+        pattern = "OpenGL's standard pattern" if r.samples == 4 else "Direct3D 11's standard pattern"
+        lines.append(f"samples: {r.samples} a pixel ({pattern}; coverage and depth per sample, one color per "
+                     "pixel per primitive at the pixel's center, the mean resolved per band)")
     lit = r.shading in ("flat", "gouraud", "phong")
     if lit:
         per = {"flat": "once per face (" + r.flat_at.replace("_", " ") + ")", "gouraud": "per vertex",
