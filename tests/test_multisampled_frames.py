@@ -85,11 +85,11 @@ def test_the_options_reach_the_frame_and_refusals_are_one_line(tmp_path):
     assert frame.shape == (40, 40, 4)
     assert set(np.unique(frame[..., 3] * 8)) == set(range(9))   # every count of 8 samples at the sphere's rim
     refused = subprocess.run([sys.executable, "-m", "scanshade", "render", str(scene), "-o", str(tmp_path / "b.png"),
-                              "--samples", "4", "--shading", "wireframe"], capture_output=True, text=True)
+                              "--alpha", "--shading", "wireframe"], capture_output=True, text=True)
     assert refused.returncode == 2
     assert refused.stderr.strip().splitlines() == [
-        f"scanshade: error: {scene}: [render] samples: samples = 4 is not drawn with shading = 'wireframe': "
-        "multisampled frames are flat, gouraud, unlit, phong"]
+        f"scanshade: error: {scene}: [render] alpha: alpha = true is not drawn with shading = 'wireframe': "
+        "the coverage alpha is for the filled modes without transparency"]
     assert not (tmp_path / "b.png").exists()
 
 
@@ -152,3 +152,34 @@ def test_explain_names_the_samples():
     assert "samples: 4 a pixel (OpenGL's standard pattern" in explain(_scene(samples=4))
     assert "samples: 16 a pixel (Direct3D 11's standard pattern" in explain(_scene(samples=16))
     assert "samples:" not in explain(_scene())
+
+
+def _lined(shading, ty, extra_objects=()):
+    """The 2 x 2 square (window x 10..30) with its bottom edge at window y = 10 + 10 ty, 4 samples,
+    white lines on black."""
+    square = {"mesh": {"primitive": "plane", "size": 2.0}, "rotate": [90.0, 0.0, 0.0], "translate": [0.0, ty, 0.0]}
+    data = {"render": {"width": 40, "height": 40, "shading": shading, "samples": 4, "background": [0.0, 0.0, 0.0],
+                       "line_color": [1.0, 1.0, 1.0]},
+            "camera": {"projection": "ortho", "ortho": [-2.0, 2.0, -2.0, 2.0], "eye": [0.0, 0.0, 5.0]},
+            "object": [square, *extra_objects]}
+    return scanshade.render(scene_from_dict(data, "lines.toml", "."))
+
+
+@pytest.mark.parametrize("shading", ["wireframe", "hidden-line"])
+def test_a_multisampled_line_covers_the_samples_of_a_rectangle_one_pixel_wide(shading):
+    # the bottom edge at window y = 10.75: the rectangle y 10.25..11.25 holds three of window row 10's
+    # samples (heights 0.375, 0.625, 0.875) and one of row 11's (0.125)
+    frame = _lined(shading, 0.075)
+    np.testing.assert_array_equal(frame[40 - 1 - 10, 15], [0.75, 0.75, 0.75])
+    np.testing.assert_array_equal(frame[40 - 1 - 11, 15], [0.25, 0.25, 0.25])
+    np.testing.assert_array_equal(frame[40 - 1 - 9, 15], [0.0, 0.0, 0.0])
+
+
+def test_hidden_line_hides_the_samples_of_edges_behind_a_face():
+    behind = {"mesh": {"primitive": "plane", "size": 2.0}, "rotate": [90.0, 0.0, 0.0], "translate": [0.5, 0.075, -1.0]}
+    wire = _lined("wireframe", 0.075, [behind])
+    hidden = _lined("hidden-line", 0.075, [behind])
+    # the far square's vertical edge at window x 25 runs behind the near square's face
+    assert wire[20, 25].max() > 0.2
+    np.testing.assert_array_equal(hidden[20, 25], [0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(hidden[40 - 1 - 10, 15], [0.75, 0.75, 0.75])   # the near edges stay

@@ -57,7 +57,7 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
 
         if mixed or wants_effects(mode, lighting.features):
             if lighting.features & plan.TRANSPARENCY:
-                _refuse(scene, "transparency", samples=False, alpha=scene.render.alpha)
+                _refuse(scene, "transparency", alpha=scene.render.alpha)
             stats.add("shade", t)
             return render_effects(mode, parts, lighting, stats, cover), False
         lighting.features &= ~plan.EFFECTS   # none this mode draws: the plain kernels, as without them
@@ -65,15 +65,8 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
     return draw_filled(mode, parts, lighting, stats, color, cover), True
 
 
-# What multisampling and the coverage alpha draw: the rest is refused, in one line, not drawn otherwise.
-MULTISAMPLED = ("flat", "gouraud", "unlit", "phong")
-
-
-def _refuse(scene, what, *, samples, alpha):
-    if samples:
-        raise SceneError(scene.source, "render", "samples",
-                         f"samples = {scene.render.samples} is not drawn with {what}: multisampled frames are "
-                         f"{', '.join(MULTISAMPLED)}")
+# What the coverage alpha is not drawn with is refused, in one line, not drawn otherwise.
+def _refuse(scene, what, *, alpha):
     if alpha:
         raise SceneError(scene.source, "render", "alpha",
                          f"alpha = true is not drawn with {what}: the coverage alpha is for the filled modes "
@@ -82,8 +75,8 @@ def _refuse(scene, what, *, samples, alpha):
 
 def _check_modes(scene):
     r = scene.render
-    if r.shading in LINE_MODES or (r.shading not in MULTISAMPLED and r.samples > 1):
-        _refuse(scene, f"shading = {r.shading!r}", samples=r.samples > 1, alpha=r.alpha and r.shading in LINE_MODES)
+    if r.alpha and r.shading in LINE_MODES:
+        _refuse(scene, f"shading = {r.shading!r}", alpha=True)
 
 
 def render_frame(scene, stats: RenderStats | None = None, features: int | None = None,

@@ -193,6 +193,8 @@ def _edges(parts, scene, stats, color, depth):
 
 def draw_lines_mode(mode, parts, scene, stats) -> np.ndarray:
     """wireframe or hidden-line: a new frame in window rows (row 0 at the bottom)."""
+    if scene.render.samples > 1:
+        return _lines_multisampled(mode, parts, scene, stats)
     color = cleared_frame(scene)
     if mode == "wireframe":
         _edges(parts, scene, stats, color, None)
@@ -241,4 +243,67 @@ def _phong_multisampled(parts, lighting, stats, color, cover):
     resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples, background_rgb(scene).astype(np.float64),
                       True, color, cover if cover is not None else np.zeros((0, 0), np.float32))
     stats.add("shade", t)
+    return color
+
+
+def _line_quads(parts, scene):
+    """Every edge as OpenGL's multisampled line: a rectangle 1 px wide centered on the segment, its
+    ends square (two triangles); (x, y) window coordinates, z, and the triangles."""
+    from scanshade.raster.lines import triangle_edges
+
+    r = scene.render
+    ends = []
+    for part in parts:
+        a, b = triangle_edges(part.faces)
+        p0, p1 = clip_segments(part.clip[a], part.clip[b], r.width, r.height)
+        e0, e1 = p0[:, :3] / p0[:, 3:], p1[:, :3] / p1[:, 3:]
+        scale = np.array([r.width / 2.0, r.height / 2.0, 0.5])
+        ends.append(((e0 + 1.0) * scale, (e1 + 1.0) * scale))
+    if not ends:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros((0, 3), np.int64)
+    w0, w1 = np.vstack([e[0] for e in ends]), np.vstack([e[1] for e in ends])
+    d = w1[:, :2] - w0[:, :2]
+    length = np.hypot(d[:, 0], d[:, 1])
+    keep = length > 0.0
+    w0, w1, d, length = w0[keep], w1[keep], d[keep], length[keep]
+    half = np.column_stack((-d[:, 1], d[:, 0])) / (2.0 * length[:, None])   # half a pixel across the line
+    corners = np.stack([w0[:, :2] + half, w0[:, :2] - half, w1[:, :2] - half, w1[:, :2] + half], axis=1)
+    depth = np.stack([w0[:, 2], w0[:, 2], w1[:, 2], w1[:, 2]], axis=1)
+    base = 4 * np.arange(len(w0))[:, None]
+    tris = np.vstack([np.hstack((base, base + 1, base + 2)), np.hstack((base, base + 2, base + 3))])
+    return corners.reshape(-1, 2), depth.reshape(-1), tris
+
+
+def _lines_multisampled(mode, parts, scene, stats):
+    """The line modes multisampled: each edge a 1-px-wide rectangle (OpenGL's multisampled line) whose
+    samples are covered by the same rule as a triangle's; hidden-line's faces first, pushed back by
+    glPolygonOffset(1, 1) and in the background color, so each line sample is tested against the
+    surfaces' own samples. A new frame in window rows."""
+    from scanshade.raster.edges import snap
+    from scanshade.raster.multisample import rasterize_ms
+
+    r = scene.render
+    t = time.perf_counter()
+    xy, z, tris = _line_quads(parts, scene)
+    line = np.clip(np.asarray(r.line_color, dtype=np.float64), 0.0, 1.0)
+    background = background_rgb(scene).astype(np.float64)
+    snapped = snap(xy)
+    xs, ys, zs = snapped[:, 0], snapped[:, 1], z if mode == "hidden-line" else np.zeros(len(z))
+    colors, offsets = np.tile(line, (len(xs), 1)), np.zeros(len(tris))
+    if mode == "hidden-line":   # the faces, then the lines: in one pass, in that order
+        items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+        pos, _, faces = _concat(items)
+        stats.triangles += len(faces)
+        pos, _, face_tris, _ = clip_triangles(pos, np.zeros((len(pos), 0)), faces, r.width, r.height)
+        fx, fy, fz, _ = window(pos, r.width, r.height)
+        tris = np.vstack((face_tris, tris + len(fx)))
+        xs, ys, zs = np.concatenate((fx, xs)), np.concatenate((fy, ys)), np.concatenate((fz, zs))
+        colors = np.vstack((np.tile(background, (len(fx), 1)), colors))
+        offsets = np.concatenate((np.ones(len(face_tris)), offsets))
+    t = stats.add("geometry", t)
+    color = np.empty((r.height, r.width, 3), np.float32)
+    stats.fragments += rasterize_ms(xs, ys, zs, np.ones(len(xs)), colors, tris, np.arange(len(tris), dtype=np.int32),
+                                    samples=r.samples, color=color, background=background, perspective=False,
+                                    image_rows=False, stepping=r.stepping, offsets=offsets)
+    stats.add("raster", t)
     return color

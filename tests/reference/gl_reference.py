@@ -416,7 +416,7 @@ def uses_glsl(scene) -> bool:
     return scene.render.shading == "phong" or scene.render.specular == "phong"
 
 
-SUPPORTED_SHADING = ("unlit", "flat", "gouraud", "phong")
+SUPPORTED_SHADING = ("unlit", "flat", "gouraud", "phong", "wireframe", "hidden-line")
 
 
 def render_gl(scene, *, glsl: bool | None = None):
@@ -472,7 +472,7 @@ def render_gl(scene, *, glsl: bool | None = None):
 
         GL.glMatrixMode(GL.GL_MODELVIEW)
         GL.glLoadIdentity()
-        lit = r.shading != "unlit"
+        lit = r.shading not in ("unlit", "wireframe", "hidden-line")
         if lit:
             # Eye-space lights are set before gluLookAt, world-space ones after it:
             # GL_POSITION and GL_SPOT_DIRECTION take the modelview of the moment.
@@ -523,6 +523,8 @@ def render_gl(scene, *, glsl: bool | None = None):
                     GL.glEnable(GL.GL_COLOR_MATERIAL)
                 _draw_arrays(GL, positions, normals, colors, faces)
                 GL.glDisable(GL.GL_COLOR_MATERIAL)
+            elif r.shading in ("wireframe", "hidden-line"):
+                _draw_lines(GL, scene, positions, normals, faces)
             else:
                 _draw_unlit(GL, scene, obj, back, positions, normals, colors, faces)
             GL.glPopMatrix()
@@ -535,6 +537,26 @@ def render_gl(scene, *, glsl: bool | None = None):
     if r.samples > 1:   # the resolved alpha: the fraction of each pixel's samples drawn
         return np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3])
     return np.ascontiguousarray(rgba[..., :3]), rgba[..., 3] > 0.5
+
+
+def _draw_lines(GL, scene, positions, normals, faces):
+    """The line modes: the triangles' edges in the line color (glPolygonMode GL_LINE); hidden-line
+    first fills the faces in the background color, pushed back by glPolygonOffset(1, 1)."""
+    r = scene.render
+    if r.shading == "hidden-line":
+        GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
+        GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
+        GL.glPolygonOffset(1.0, 1.0)
+        GL.glColor4f(*_rgba(r.background))
+        _draw_arrays(GL, positions, normals, None, faces)
+        GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
+    else:
+        GL.glDisable(GL.GL_DEPTH_TEST)
+    GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_LINE)
+    GL.glColor4f(*_rgba(r.line_color))
+    _draw_arrays(GL, positions, normals, None, faces)
+    GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
+    GL.glEnable(GL.GL_DEPTH_TEST)
 
 
 def _draw_unlit(GL, scene, obj, back, positions, normals, colors, faces):

@@ -76,3 +76,29 @@ def test_the_reference_offers_opengls_four_samples():
     _, alpha = gl_reference.render_gl(scene)
     # a resolved alpha of 4 samples is k / 4: the framebuffer really had four
     assert set(np.unique(alpha)) == {0.0, 0.25, 0.5, 0.75, 1.0}
+
+
+LINE_SAMPLE_SHARE_MIN = 0.998   # pixels holding the same number of line samples as OpenGL's
+LINE_PSNR_MIN = 39.0
+
+
+@pytest.mark.parametrize("name", ["teapot", "diffuse_spheres"])
+@pytest.mark.parametrize("shading", ["wireframe", "hidden-line"])
+def test_four_sample_lines_match_opengls(name, shading):
+    """OpenGL's multisampled lines are rectangles 1 px wide (glPolygonMode GL_LINE; hidden-line's faces
+    first, in the background color, behind glPolygonOffset(1, 1)); scanshade's are drawn the same way.
+    A pixel's color is the fraction of its samples the lines hold, so the share compared is exact."""
+    scene = _sized(SCENE_MAKERS[name](), shading=shading, samples=4)
+    theirs, _ = gl_reference.render_gl(scene)
+    ours = scanshade.render(scene)
+    back = np.asarray(scene.render.background)
+    line = np.asarray(scene.render.line_color)
+    channel = int(np.argmax(np.abs(line - back)))
+
+    def held(image):   # samples a pixel's lines hold, 0..4
+        return np.round((image[..., channel] - back[channel]) / (line[channel] - back[channel]) * 4)
+
+    assert (held(theirs) > 0).sum() > 2000, "no lines drawn: the comparison would prove nothing"
+    share = float(np.mean(held(ours) == held(theirs)))
+    assert share >= LINE_SAMPLE_SHARE_MIN, f"{100 * share:.3f} % of pixels hold OpenGL's line samples"
+    assert _psnr(ours.astype(np.float64) - theirs) >= LINE_PSNR_MIN

@@ -72,7 +72,8 @@ from numba import njit, prange
 
 from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_step, sample_edge_start, sample_first_row, sort_by_y
-from scanshade.raster.scanline import BAND, _anchor, _load_channels, _plane, _scratch, bin_triangles
+from scanshade.raster.scanline import (BAND, POLYGON_OFFSET_UNITS, _anchor, _load_channels, _plane, _scratch,
+                                      bin_triangles)
 from scanshade.raster.spans import A, BLOCK, IW, Z
 from scanshade.raster.tasks import lanes, reserve, take, task_counter
 
@@ -178,7 +179,7 @@ def _step_samples(y, ms, n_samples, maj, bot, top):
 
 
 @njit(cache=True, inline="always")
-def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective, width, anchored, pattern,
+def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, width, anchored, pattern,
              scratch, ms, sdepth, sid, scolor, touched):
     """Triangle t's samples in rows [band_y0, band_y1) depth-tested into the band's sample buffers,
     each row's span added to the row's touched range; returns the samples written."""
@@ -191,6 +192,7 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective
     r_begin, r_end = _sample_rows(t, band_y0, band_y1, xs, ys, v0, v1, v2, pattern, ms)
     n_samples, n_chan, k_attr = pattern.shape[0], vals.shape[1], attrs.shape[1]
     major_left = det > 0
+    z_offset = 0.0
     maj = _edge_steps(xs[v0], ys[v0], xs[v2], ys[v2])
     bot = _edge_steps(xs[v0], ys[v0], xs[v1], ys[v1])
     top = _edge_steps(xs[v1], ys[v1], xs[v2], ys[v2])
@@ -204,6 +206,8 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective
                 _plane(xs, ys, v0, v1, v2, vals, gx, gy)
                 for s in range(n_samples):
                     dz[s] = (gx[Z] * (pattern[s, 0] - HALF) + gy[Z] * (pattern[s, 1] - HALF)) / SUBPIXEL
+                if offsets.shape[0] > 0 and offsets[t] != 0.0:   # glPolygonOffset(factor, 1), as single-sampled
+                    z_offset = offsets[t] * (max(abs(gx[Z]), abs(gy[Z])) + POLYGON_OFFSET_UNITS)
                 ready = True
             _anchor(xs, ys, v0, v1, v2, det, x_begin, y, vals, row)
             yy = y - band_y0
@@ -220,7 +224,7 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective
                     for s in range(n_samples):
                         if x < ql[s] or x >= qr[s]:
                             continue
-                        z = np.float32(min(max(zc + dz[s], lo[Z]), hi[Z]))
+                        z = np.float32(min(max(zc + dz[s], lo[Z]), hi[Z]) + z_offset)
                         if z >= sdepth[yy, x, s]:
                             continue
                         if not lit:   # the fragment's color: once, at the pixel's center
@@ -243,14 +247,15 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, perspective
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _draw_band_ms(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, scratch, ms,
-                  sdepth, sid, scolor, touched):
-    """The triangles `band` drawn into the band's sample buffers: one call a band (raster/scanline.py)."""
+def _draw_band_ms(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, anchored, pattern, scratch,
+                  ms, sdepth, sid, scolor, touched):
+    """The triangles `band` drawn into the band's sample buffers: one call a band (raster/scanline.py).
+    offsets: each triangle's polygon offset factor, or empty for none."""
     width = sdepth.shape[1]
     written = 0
     for t in band:
-        written += _walk_ms(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective, width, anchored, pattern,
-                            scratch, ms, sdepth, sid, scolor, touched)
+        written += _walk_ms(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, width, anchored,
+                            pattern, scratch, ms, sdepth, sid, scolor, touched)
     return written
 
 
@@ -307,7 +312,7 @@ def _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover):
 
 
 @njit(cache=True, parallel=True)
-def ms_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, flip, anchored, pattern, band_start, band_tris,
+def ms_bands(xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, flip, anchored, pattern, band_start, band_tris,
              background, color, cover, n_lanes):
     """Every band in parallel on n_lanes lanes: its samples drawn into band-local buffers, then
     resolved into color (and the coverage into cover, unless it is empty). Returns the samples written."""
@@ -326,8 +331,8 @@ def ms_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, flip, anchored, pat
             y0, y1 = b * BAND, min((b + 1) * BAND, height)
             _clear_samples(background, sdepth, sid, scolor, touched)
             written[b] = _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs,
-                                       tris, ids, perspective, anchored, pattern, scratch, ms, sdepth, sid, scolor,
-                                       touched)
+                                       tris, ids, offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid,
+                                       scolor, touched)
             _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover)
             b = take(bands)
     return written.sum()
@@ -420,6 +425,7 @@ def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, 
         ms = _ms_scratch(n_samples)
         slot = np.empty(n_samples, np.int64)
         nothing = np.zeros(k_attr, np.float32)
+        no_offsets = np.zeros(0)
         sdepth = np.empty((BAND, width, n_samples), np.float32)
         sid = np.empty((BAND, width, n_samples), np.int32)
         sattr = np.empty((BAND, width, n_samples, k_attr), np.float32)
@@ -429,7 +435,7 @@ def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, 
             y0, y1 = b * BAND, min((b + 1) * BAND, height)
             _clear_samples(nothing, sdepth, sid, sattr, touched)
             _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
-                          perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr, touched)
+                          no_offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr, touched)
             found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight,
                                        pix_start, pix_count, pix_depth)
             b = take(bands)
@@ -508,7 +514,7 @@ def fragment_rows(f_attr, n: int) -> np.ndarray:
 
 
 def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, background, cover=None,
-                 perspective=True, image_rows=True, stepping="incremental"):
+                 perspective=True, image_rows=True, stepping="incremental", offsets=None):
     """Draw triangles of per-vertex colors multisampled into color (height, width, C) float32.
 
     Takes what raster/scanline.rasterize takes, with colors as the
@@ -516,6 +522,7 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
     SAMPLE_COUNTS; background: the color of samples no triangle covers;
     cover: a (height, width) float32 array for the fraction of each
     pixel's samples covered, or None. Rows are image rows with image_rows.
+    offsets: each triangle's polygon offset factor (hidden-line's faces), or None.
     Returns the samples written.
     """
     pattern = sample_pattern(samples)
@@ -528,8 +535,10 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
     below, above = int(pattern[:, 1].max()) - HALF, HALF - int(pattern[:, 1].min())
     band_start, band_tris = bin_triangles(ys, tris, height, below, above)
     cover = np.zeros((0, 0), np.float32) if cover is None else cover
+    offsets = np.zeros(0) if offsets is None else as_input(offsets, np.float64)
     written = ms_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), colors, tris,
-                       as_input(ids, np.int32), bool(perspective), bool(image_rows), stepping == "anchored", pattern,
+                       as_input(ids, np.int32), offsets, bool(perspective), bool(image_rows), stepping == "anchored",
+                       pattern,
                        band_start, band_tris, np.asarray(background, np.float32).reshape(-1), color, cover,
                        lanes(len(band_start) - 1))
     return int(written)

@@ -114,7 +114,7 @@ from scanshade.raster.spans import (A, BLOCK, IW, Z, depth_span, depth_span_f32,
 from scanshade.raster.tasks import lanes, take, task_counter
 
 BAND = 16
-_POLYGON_OFFSET_UNITS = 2.0 ** -24
+POLYGON_OFFSET_UNITS = 2.0 ** -24   # glPolygonOffset's unit r: the smallest step of a 24-bit depth
 _BIN_CHUNK = 4096   # triangles binned per parallel task: a fixed size, so the lists never depend on threads
 
 
@@ -308,7 +308,7 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
                     _load_channels(zs, iws, attrs, (v0, v1, v2), perspective, vals, lo, hi)
                     _plane(xs, ys, v0, v1, v2, vals, gx, gy)
                     if offset_factor != 0.0:
-                        z_offset = offset_factor * (max(abs(gx[Z]), abs(gy[Z])) + _POLYGON_OFFSET_UNITS)
+                        z_offset = offset_factor * (max(abs(gx[Z]), abs(gy[Z])) + POLYGON_OFFSET_UNITS)
                     ready = True
                 clipped = ql < x_begin and not anchored
                 if carried and not anchored:   # C(y) = C(y - 1) + the step of this x advance
