@@ -429,6 +429,19 @@ def test_print_scene_renders_the_same_picture_from_the_current_folder(tmp_path, 
     assert read_png("direct.png")[1] == read_png("saved.png")[1]
 
 
+def test_print_scene_of_the_default_studio_is_toml_that_renders_the_same_picture(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _model_files(tmp_path)
+    result = run("render", "ball.ply", "--print-scene")
+    assert_ok(result)
+    assert "file_materials = true" in result.output and "samples = 4" in result.output
+    assert "material = { diffuse = [0.7, 0.7, 0.7]" in result.output   # the neutral fallback, an inline table
+    Path("studio.toml").write_text(result.output)
+    assert_ok(run("render", "ball.ply", "-o", "direct.png", *SMALL))
+    assert_ok(run("render", "studio.toml", "-o", "saved.png", *SMALL))
+    assert read_png("direct.png")[1] == read_png("saved.png")[1]
+
+
 def test_a_mesh_files_options_change_the_picture(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     _model_files(tmp_path)

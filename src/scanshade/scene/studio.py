@@ -95,4 +95,6 @@ def _value(v) -> str:
         return repr(v) if math.isfinite(v) else str(v)
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):   # an inline table, on one line as TOML 1.0 wants it
+        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
     return str(v)
