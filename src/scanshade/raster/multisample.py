@@ -535,7 +535,7 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
     below, above = int(pattern[:, 1].max()) - HALF, HALF - int(pattern[:, 1].min())
     band_start, band_tris = bin_triangles(ys, tris, height, below, above)
     cover = np.zeros((0, 0), np.float32) if cover is None else cover
-    offsets = np.zeros(0) if offsets is None else as_input(offsets, np.float64)
+    offsets = as_input(np.zeros(0) if offsets is None else offsets, np.float64)   # one signature either way
     written = ms_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), colors, tris,
                        as_input(ids, np.int32), offsets, bool(perspective), bool(image_rows), stepping == "anchored",
                        pattern,
