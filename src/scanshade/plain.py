@@ -234,11 +234,12 @@ def _phong_multisampled(parts, lighting, stats, color, cover):
     # the fragments' planes are rows of a frame: the single-sampled kernel lights them as one
     face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
     materials = np.vstack([np.vstack((p.material, p.back_material)) for p in parts])
-    lit = np.empty((f_attr.shape[0], r.width, 3), np.float32)
-    call_variant(shade_pixels, 8, f_attr, f_face.reshape(-1, r.width), face_material,
+    rows = max(1, -(-n // r.width))   # the rows that hold fragments: the list's room beyond is empty
+    lit = framebuffer.scratch("ms_lit", (f_attr.shape[0], r.width, 3), np.float32)[:rows]
+    call_variant(shade_pixels, 8, f_attr[:rows], f_face[:rows * r.width].reshape(rows, r.width), face_material,
                  np.concatenate([p.back for p in parts]), np.vstack([p.face_normals for p in parts]), materials,
                  lighting.lights, lighting.ambient, plan.kernel_bits(lighting.features), background_rgb(scene), lit,
-                 lanes(len(lit)))
+                 lanes(rows))
     shaded = lit.reshape(-1, 3)[:n]
     resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples, background_rgb(scene).astype(np.float64),
                       True, color, cover if cover is not None else np.zeros((0, 0), np.float32))

@@ -72,6 +72,7 @@ from numba import njit, prange
 
 from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_step, sample_edge_start, sample_first_row, sort_by_y
+from scanshade.raster.framebuffer import scratch
 from scanshade.raster.scanline import (BAND, POLYGON_OFFSET_UNITS, _anchor, _load_channels, _plane, _scratch,
                                       bin_triangles)
 from scanshade.raster.spans import A, BLOCK, IW, Z
@@ -479,7 +480,8 @@ def fragment_pixels(pix_start, pix_count, n: int) -> np.ndarray:
 def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, height, perspective=True,
                           stepping="incremental", depth=None):
     """The fragments of triangles drawn multisampled, one per pixel and primitive, to be shaded and
-    resolved (resolve_fragments): (attrs in row planes (rows, K, width) float32, fragment k at
+    resolved (resolve_fragments), in this thread's scratch buffers (raster/framebuffer.py: the next
+    frame of the size reuses them): (attrs in row planes (rows, K, width) float32, fragment k at
     [k // width, :, k % width], as a frame's planes are (Phong's vector kernel shades them as
     one); faces (rows * width,) int32, -1 past the N fragments; weights, samples held; pix_start,
     pix_count (height * width) of each pixel's fragments, window rows; N). depth, a
@@ -493,13 +495,15 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
     band_start, band_tris = bin_triangles(ys, tris, height, below, above)
     args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
             bool(perspective), stepping == "anchored", pattern, band_start, band_tris, width)
-    pix_start, pix_count = np.zeros(height * width, np.int64), np.zeros(height * width, np.int32)
+    # This thread's buffers from its last frame of the size: fresh pages would cost a page fault each.
+    pix_start = scratch("ms_pix_start", (height * width,), np.int64)
+    pix_count = scratch("ms_pix_count", (height * width,), np.int32)
     pix_depth = np.zeros(0, np.float32) if depth is None else depth.reshape(-1)
     rows = height + height // 4   # every pixel once, and a quarter more for edges
     while True:
         counter = np.zeros(1, np.int64)
-        f_attr = np.empty((rows, attrs.shape[1], width), np.float32)
-        f_face, f_weight = np.empty(rows * width, np.int32), np.empty(rows * width, np.int32)
+        f_attr = scratch("ms_attr", (rows, attrs.shape[1], width), np.float32)
+        f_face, f_weight = scratch("ms_face", (rows * width,), np.int32), scratch("ms_weight", (rows * width,), np.int32)
         n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count, pix_depth,
                                   lanes(len(band_start) - 1)))
         if n <= rows * width:
