@@ -66,6 +66,17 @@ def _concat(items):
     return pos, attrs, np.vstack(faces) if faces else np.zeros((0, 3), np.int64)
 
 
+def _windowed(items, scene, stats):
+    """(pos, attrs, faces) items concatenated, clipped and through the viewport: snapped x, y, z, 1/w,
+    the attributes, the triangles and each one's source face; counted in stats."""
+    r = scene.render
+    pos, attrs, faces = _concat(items)
+    stats.triangles += len(faces)
+    pos, attrs, tris, src = clip_triangles(pos, attrs, faces, r.width, r.height)
+    stats.clipped_triangles += len(tris)
+    return (*window(pos, r.width, r.height), attrs, tris, src.astype(np.int32))
+
+
 def fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, clear_attrs=0.0, image_rows=True,
          planar=False):
     """Clip, set up and rasterize (pos, attrs, faces) items into this thread's scratch depth and id buffers.
@@ -75,13 +86,9 @@ def fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, 
     raster/scanline.py, rasterize). Returns (depth, attr_buf, id_buf).
     """
     r = scene.render
-    pos, attrs, faces = _concat(items)
-    stats.triangles += len(faces)
     t = time.perf_counter()
-    pos, attrs, tris, src = clip_triangles(pos, attrs, faces, r.width, r.height)
-    xs, ys, zs, iws = window(pos, r.width, r.height)
+    xs, ys, zs, iws, attrs, tris, src = _windowed(items, scene, stats)
     t = stats.add("geometry", t)
-    stats.clipped_triangles += len(tris)
     shape = (r.height, r.width)
     if attr_buf is None:
         if planar:
@@ -89,7 +96,7 @@ def fill(items, scene, stats, *, perspective, offset_factor=0.0, attr_buf=None, 
         else:
             attr_buf = framebuffer.scratch("attrs", shape + (attrs.shape[1],), np.float32)
     depth, attr_buf, id_buf, fragments = rasterize(
-        xs, ys, zs, iws, attrs, tris, src.astype(np.int32), width=r.width, height=r.height,
+        xs, ys, zs, iws, attrs, tris, src, width=r.width, height=r.height,
         perspective=perspective, offset_factor=offset_factor, attr_buf=attr_buf,
         depth=framebuffer.scratch("depth", shape, np.float32), id_buf=framebuffer.scratch("ids", shape, np.int32),
         clear=True, clear_attrs=clear_attrs, image_rows=image_rows, planar=planar, stepping=r.stepping)
@@ -114,7 +121,8 @@ def draw_filled(mode, parts, lighting, stats, color, cover=None):
     cover, when given ((height, width) float32, image rows), gets each pixel's covered fraction."""
     scene = lighting.scene
     if scene.render.samples > 1:
-        return _draw_multisampled(mode, parts, lighting, stats, color, cover)
+        draw = _phong_multisampled if mode == "phong" else _draw_multisampled
+        return draw(mode, parts, lighting, stats, color, cover)
     t = time.perf_counter()
     perspective = scene.render.interpolation == "perspective"
     if mode == "gouraud":   # the attribute buffer is the frame: interpolated colors over the background
@@ -154,8 +162,6 @@ def _draw_multisampled(mode, parts, lighting, stats, color, cover):
 
     scene = lighting.scene
     r = scene.render
-    if mode == "phong":
-        return _phong_multisampled(parts, lighting, stats, color, cover)
     t = time.perf_counter()
     if mode == "gouraud":
         items = [gouraud_vertices(p, lighting) for p in parts]
@@ -163,13 +169,9 @@ def _draw_multisampled(mode, parts, lighting, stats, color, cover):
         items = [_face_color_vertices(p, _flat_colors(p, lighting) if mode == "flat" else unlit_colors(p))
                  for p in parts]
     t = stats.add("shade", t)
-    pos, colors, faces = _concat(items)
-    stats.triangles += len(faces)
-    pos, colors, tris, src = clip_triangles(pos, colors, faces, r.width, r.height)
-    xs, ys, zs, iws = window(pos, r.width, r.height)
-    stats.clipped_triangles += len(tris)
+    xs, ys, zs, iws, colors, tris, src = _windowed(items, scene, stats)
     t = stats.add("geometry", t)
-    stats.fragments += rasterize_ms(xs, ys, zs, iws, colors, tris, src.astype(np.int32), samples=r.samples,
+    stats.fragments += rasterize_ms(xs, ys, zs, iws, colors, tris, src, samples=r.samples,
                                     color=color, background=background_rgb(scene), cover=cover,
                                     perspective=r.interpolation == "perspective", stepping=r.stepping)
     stats.add("raster", t)
@@ -207,7 +209,7 @@ def draw_lines_mode(mode, parts, scene, stats) -> np.ndarray:
     return color
 
 
-def _phong_multisampled(parts, lighting, stats, color, cover):
+def _phong_multisampled(mode, parts, lighting, stats, color, cover):
     """Phong multisampled: one fragment per pixel and primitive (raster/multisample.py), each lit at
     the pixel's center with its own normal and position by the single-sampled kernel
     (shading/pixels.py: shade_pixels), so a silhouette pixel mixes its primitives' colors, not
@@ -217,17 +219,12 @@ def _phong_multisampled(parts, lighting, stats, color, cover):
     scene = lighting.scene
     r = scene.render
     t = time.perf_counter()
-    colored = any(len(p.colors) for p in parts)
-    items = [(p.clip, np.hstack((p.normals, p.eye, p.colors if len(p.colors) else np.zeros((len(p.clip), 3))))
-              if colored else np.hstack((p.normals, p.eye)), p.faces) for p in parts]
-    pos, attrs, faces = _concat(items)
-    stats.triangles += len(faces)
-    pos, attrs, tris, src = clip_triangles(pos, attrs, faces, r.width, r.height)
-    xs, ys, zs, iws = window(pos, r.width, r.height)
-    stats.clipped_triangles += len(tris)
+    # every part has vertex colors or none (pipeline.py lights a mix as effect fragments)
+    xs, ys, zs, iws, attrs, tris, src = _windowed([(p.clip, _phong_attributes(p), p.faces) for p in parts],
+                                                  scene, stats)
     t = stats.add("geometry", t)
     f_attr, f_face, f_weight, pix_start, pix_count, n = multisample_fragments(
-        xs, ys, zs, iws, attrs, tris, src.astype(np.int32), samples=r.samples, width=r.width, height=r.height,
+        xs, ys, zs, iws, attrs, tris, src, samples=r.samples, width=r.width, height=r.height,
         perspective=r.interpolation == "perspective", stepping=r.stepping)
     stats.fragments += n
     t = stats.add("raster", t)
@@ -292,11 +289,8 @@ def _lines_multisampled(mode, parts, scene, stats):
     xs, ys, zs = snapped[:, 0], snapped[:, 1], z if mode == "hidden-line" else np.zeros(len(z))
     colors, offsets = np.tile(line, (len(xs), 1)), np.zeros(len(tris))
     if mode == "hidden-line":   # the faces, then the lines: in one pass, in that order
-        items = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
-        pos, _, faces = _concat(items)
-        stats.triangles += len(faces)
-        pos, _, face_tris, _ = clip_triangles(pos, np.zeros((len(pos), 0)), faces, r.width, r.height)
-        fx, fy, fz, _ = window(pos, r.width, r.height)
+        fx, fy, fz, _, _, face_tris, _ = _windowed([(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts],
+                                                   scene, stats)
         tris = np.vstack((face_tris, tris + len(fx)))
         xs, ys, zs = np.concatenate((fx, xs)), np.concatenate((fy, ys)), np.concatenate((fz, zs))
         colors = np.vstack((np.tile(background, (len(fx), 1)), colors))

@@ -316,11 +316,8 @@ def _run_pool(todo: Sequence[Job], workers: int) -> Iterator[Outcome]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from .warmth import known_warm
-
     context = multiprocessing.get_context("spawn")
-    miniatures = warm_tasks(todo)
-    warmed = None if known_warm(miniatures) else context.Event()
+    warmed = context.Event()
     mesh_files = any(obj.mesh.path is not None for job in todo for obj in job.scene.objects)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker,
                                initargs=(threads_per_worker(workers), warmed, mesh_files))
@@ -330,11 +327,10 @@ def _run_pool(todo: Sequence[Job], workers: int) -> Iterator[Outcome]:
         # that no long image is left for the end while the other workers wait.
         order = sorted(range(len(todo)), key=lambda i: -_input_bytes(todo[i]))
         futures = {pool.submit(render_task, todo[i].task()): i for i in order}
-        if warmed is not None:
-            try:
-                warm(miniatures)
-            finally:
-                warmed.set()
+        try:
+            warm(warm_tasks(todo))   # at once when the cache is as an earlier warm-up left it
+        finally:
+            warmed.set()
         for future in as_completed(futures):
             yield (futures[future], *_future_outcome(future))
     finally:

@@ -81,23 +81,14 @@ def first_row(y_fixed):
 @njit(cache=True, inline="always")
 def edge_start(xa, ya, xb, yb, row):
     """DDA state of edge a->b (ya < yb) at scanline `row`: (q, e, step_q, step_r, d)."""
-    dx = xb - xa
-    dy = yb - ya
-    d = SUBPIXEL * dy
-    n = xa * dy + (row * SUBPIXEL + HALF - ya) * dx - HALF * dy
-    q = ceil_div(n, d)
-    e = q * d - n
-    step = SUBPIXEL * dx
-    step_q = step // d
-    step_r = step - step_q * d
-    return q, e, step_q, step_r, d
+    return sample_edge_start(xa, ya, xb, yb, row, HALF, HALF)
 
 
 @njit(cache=True, inline="always")
 def sample_edge_start(xa, ya, xb, yb, row, ox, oy):
     """edge_start for one sample of each pixel, at (ox, oy) in 1/256 px from the pixel's corner:
     q is the first pixel of `row` whose sample lies at or right of the edge, by the same exact
-    rule as a center's (edge_start is this with ox = oy = HALF)."""
+    rule as a center's (edge_start is this at the center, ox = oy = HALF)."""
     dx = xb - xa
     dy = yb - ya
     d = SUBPIXEL * dy
