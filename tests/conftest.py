@@ -44,6 +44,12 @@ class _CompileClock(event.Listener):
 _clock = _CompileClock()
 event.register("numba:compile", _clock)
 
+# The commands run in this process say nothing of compiling: their tests read stderr whole, and
+# which of them compiles first depends on the cache. tests/cli/test_compile_notice.py checks it.
+from scanshade import compiletime  # noqa: E402
+
+compiletime.quiet()
+
 
 def _lighting_variants():
     """The budget's count: variants of the plain path's two lighting kernels."""

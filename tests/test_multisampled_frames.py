@@ -89,7 +89,7 @@ def test_the_options_reach_the_frame_and_refusals_are_one_line(tmp_path):
     assert refused.returncode == 2
     assert refused.stderr.strip().splitlines() == [
         f"scanshade: error: {scene}: [render] alpha: alpha = true is not drawn with shading = 'wireframe': "
-        "the coverage alpha is for the filled modes without transparency"]
+        "the coverage alpha is for the filled modes"]
     assert not (tmp_path / "b.png").exists()
 
 
@@ -183,3 +183,54 @@ def test_hidden_line_hides_the_samples_of_edges_behind_a_face():
     assert wire[20, 25].max() > 0.2
     np.testing.assert_array_equal(hidden[20, 25], [0.0, 0.0, 0.0])
     np.testing.assert_array_equal(hidden[40 - 1 - 10, 15], [0.75, 0.75, 0.75])   # the near edges stay
+
+
+# OpenGL's 4 sample positions, x within the pixel (window coordinates), as the issue of the standard gives them
+FOUR_SAMPLE_X = (0.375, 0.875, 0.125, 0.625)
+
+
+def _layers(layers, samples, alpha=False):
+    """Unlit planes seen head on, ortho, over a black background; each layer (x, z, rgba) a plane of size
+    2 at x (its left edge 0.55 px into column 20 for x = 1.055) and depth z (nearer with larger z)."""
+    data = {
+        "render": {"width": 40, "height": 40, "shading": "unlit", "samples": samples, "alpha": alpha,
+                   "background": [0.0, 0.0, 0.0]},
+        "camera": {"projection": "ortho", "ortho": [-2.0, 2.0, -2.0, 2.0], "eye": [0.0, 0.0, 5.0]},
+        "object": [{"mesh": {"primitive": "plane", "size": 2.0}, "rotate": [90.0, 0.0, 0.0], "translate": [x, 0.0, z],
+                    "material": {"diffuse": list(rgba)}} for x, z, rgba in layers],
+    }
+    return scanshade.render(scene_from_dict(data, "layers.toml", "."))
+
+
+def test_a_transparent_edge_blends_only_into_the_samples_it_covers():
+    # an opaque grey plane everywhere; a half-transparent blue plane whose left edge cuts column 20
+    grey, blue = np.array([0.4, 0.4, 0.4]), np.array([0.0, 0.0, 1.0])
+    frame = _layers([(0.0, 0.0, (0.4, 0.4, 0.4, 1.0)), (1.055, 0.5, (0.0, 0.0, 1.0, 0.5)),
+                     (-3.0, 0.0, (0.4, 0.4, 0.4, 1.0))], 4)
+    held = sum(x >= 0.55 for x in FOUR_SAMPLE_X) / 4   # samples right of the blue plane's edge
+    assert held == 0.5
+    np.testing.assert_allclose(frame[20, 20], held * (0.5 * blue + 0.5 * grey) + (1 - held) * grey, atol=1e-6)
+    np.testing.assert_allclose(frame[20, 25], 0.5 * blue + 0.5 * grey, atol=1e-6)
+
+
+def test_a_transparent_layer_behind_an_opaque_edge_shows_only_beside_it():
+    # an opaque red plane whose right edge cuts column 20, in front of a half-transparent blue plane
+    red, blue = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    frame = _layers([(-0.945, 0.5, (1.0, 0.0, 0.0, 1.0)), (0.0, 0.0, (0.0, 0.0, 1.0, 0.5))], 4, alpha=True)
+    red_share = sum(x < 0.55 for x in FOUR_SAMPLE_X) / 4
+    # red samples hide the blue layer; the others are blue at half over the black background
+    np.testing.assert_allclose(frame[20, 20, :3], red_share * red + (1 - red_share) * 0.5 * blue, atol=1e-6)
+    # the coverage alpha: 1 for the red samples, 0.5 for the blue layer over nothing
+    assert frame[20, 20, 3] == pytest.approx(red_share + (1 - red_share) * 0.5)
+    assert frame[20, 25, 3] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_the_coverage_alpha_of_transparent_layers_composites_as_their_color(samples):
+    # two half-transparent planes over nothing: alpha 0.5 + 0.5 * 0.5 where both are, 0.5 where one is
+    frame = _layers([(0.0, 0.0, (0.0, 0.0, 1.0, 0.5)), (1.0, 0.5, (0.0, 1.0, 0.0, 0.5))], samples, alpha=True)
+    assert frame[20, 25, 3] == pytest.approx(0.75)
+    assert frame[20, 15, 3] == pytest.approx(0.5)
+    assert frame[20, 35, 3] == pytest.approx(0.5)
+    assert frame[2, 2, 3] == 0.0
+    np.testing.assert_allclose(frame[20, 25, :3], [0.0, 0.5, 0.25], atol=1e-6)   # green over blue over black

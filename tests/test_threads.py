@@ -11,21 +11,24 @@ import pytest
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 
-@pytest.mark.parametrize("scene, mode, stepping", [
-    ("teapot", "gouraud", "incremental"), ("teapot", "phong", "incremental"), ("teapot", "hidden-line", "incremental"),
+@pytest.mark.parametrize("scene, mode, stepping, samples", [
+    ("teapot", "gouraud", "incremental", 1), ("teapot", "phong", "incremental", 1),
+    ("teapot", "hidden-line", "incremental", 1),
     # shadows, a texture, a glass and the separate specular color: the effect kernels, run in lanes
     # (shading/variants.py)
-    ("desk_lamp", "gouraud", "incremental"), ("desk_lamp", "phong", "incremental"),
+    ("desk_lamp", "gouraud", "incremental", 1), ("desk_lamp", "phong", "incremental", 1),
     # the other ways of stepping, the float32 one through the opaque, the list and the shadow passes
-    ("teapot", "phong", "anchored"), ("desk_lamp", "phong", "incremental-float32")])
-def test_one_and_two_threads_give_bit_identical_frames(tmp_path, scene, mode, stepping):
+    ("teapot", "phong", "anchored", 1), ("desk_lamp", "phong", "incremental-float32", 1),
+    # multisampled: the fragment lists filled from a shared counter, the glass's lists per sample
+    ("teapot", "phong", "incremental", 4), ("desk_lamp", "gouraud", "incremental", 4)])
+def test_one_and_two_threads_give_bit_identical_frames(tmp_path, scene, mode, stepping, samples):
     frames = []
     for threads in ("1", "2"):
         out = tmp_path / f"t{threads}.npy"
         env = dict(os.environ, NUMBA_NUM_THREADS=threads)
         subprocess.run([sys.executable, "-m", "scanshade", "render", str(SCENES / f"{scene}.toml"), "-o", str(out),
-                        "--shading", mode, "--size", "320x240", "--stepping", stepping], env=env, check=True,
-                       capture_output=True)
+                        "--shading", mode, "--size", "320x240", "--stepping", stepping, "--samples", str(samples)],
+                       env=env, check=True, capture_output=True)
         frames.append(np.load(out))
     assert frames[0].shape == (240, 320, 3)
     assert (frames[0] != frames[0][0, 0]).any()       # a picture, not a cleared frame

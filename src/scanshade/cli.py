@@ -12,9 +12,8 @@ from pathlib import Path
 
 import click
 
+from scanshade import __version__, compiletime
 from scanshade.cliutil import fail, parse_size, sampling_options, stepping_option, studio_keys, studio_options
-
-from scanshade import __version__
 from scanshade.errors import SceneError, warnings_as_lines
 
 SHADING_MODES = ("wireframe", "hidden-line", "unlit", "flat", "gouraud", "phong")
@@ -29,15 +28,27 @@ def builtin_scene_path() -> Path:
 
 
 
-def _print_stats(stats, load_s: float, write_s: float) -> None:
-    rows = [("load", load_s)] + [(k, stats.seconds.get(k, 0.0)) for k in ("geometry", "raster", "shade")]
+def _print_stats(stats, load_s: float, write_s: float, load_kernels) -> None:
+    rows = [("load", load_s - load_kernels.compiled - load_kernels.loaded)]
+    rows += [(k, stats.seconds.get(k, 0.0)) for k in ("geometry", "raster", "shade")]
     rows.append(("write", write_s))
-    total = sum(s for _, s in rows)
+    compiled = stats.kernels.compiled + load_kernels.compiled
+    loaded = stats.kernels.loaded + load_kernels.loaded
+    compilations = stats.kernels.compilations + load_kernels.compilations
     for name, seconds in rows:
         click.echo(f"  {name:<9}{seconds * 1e3:9.1f} ms")
-    click.echo(f"  {'total':<9}{total * 1e3:9.1f} ms")
+    click.echo(f"  {'total':<9}{(sum(s for _, s in rows) + compiled + loaded) * 1e3:9.1f} ms")
+    click.echo(f"  kernels  {kernel_summary(compiled, loaded, compilations)}")
     click.echo(f"  triangles {stats.triangles} submitted, {stats.clipped_triangles} rasterized; "
                f"fragments {stats.fragments}")
+
+
+def kernel_summary(compiled: float, loaded: float, compilations: int) -> str:
+    """'compiled: 12.3 s (first run, 9 kernels); loaded from the cache: 0.41 s', or the load alone."""
+    load = f"loaded from the cache: {loaded:.2f} s"
+    if compilations == 0:
+        return load
+    return f"compiled: {compiled:.1f} s (first run, {compilations} kernels); {load}"
 
 
 def _explain(load, overrides) -> None:
@@ -80,6 +91,8 @@ def main():
       scanshade render scenes/teapot.toml -o teapot.png --stats
     """
     warnings_as_lines()
+    compiletime.announce()   # a command says once when it has kernels to compile
+    click.get_current_context().call_on_close(lambda: compiletime.announce(False))
 
 
 @main.command()
@@ -142,10 +155,12 @@ def render(scene, output, shading, specular, stepping, samples, alpha, size, sta
         fail(f"{output}: the folder {str(output.parent)!r} does not exist")
     try:
         t0 = time.perf_counter()
+        from scanshade import compiletime
         from scanshade.pipeline import RenderStats, render as render_scene
 
         loaded = load()
         t1 = time.perf_counter()
+        load_kernels = compiletime.between(t0, t1)
         frame_stats = RenderStats()
         image = render_scene(loaded, stats=frame_stats, **overrides)
         t2 = time.perf_counter()
@@ -157,7 +172,7 @@ def render(scene, output, shading, specular, stepping, samples, alpha, size, sta
         fail(f"{output}: cannot write: {error.strerror or error}")
     if stats:
         click.echo(f"{output}: {image.shape[1]}x{image.shape[0]}, {loaded.render.shading if shading is None else shading}")
-        _print_stats(frame_stats, t1 - t0, t3 - t2)
+        _print_stats(frame_stats, t1 - t0, t3 - t2, load_kernels)
 
 
 # Commands that live in their own modules (their heavy imports stay inside them).

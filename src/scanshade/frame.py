@@ -152,6 +152,8 @@ SAMPLE_BYTES = 20
 # Multisampled fragments shaded after rasterizing (Phong, the effects): 1.25 a pixel of up to
 # eleven float32 attributes, a face and a count (raster/multisample.py).
 FRAGMENT_BYTES_PER_PIXEL = 68
+# A sample of the opaque pass kept for a transparent pass (effects/passes.py: OpaqueSamples): depth, slot.
+SAMPLE_BEHIND_BYTES = 5
 
 
 def _has_effects(scene) -> bool:
@@ -170,6 +172,8 @@ def check_frame_memory(scene) -> None:
         need += get_num_threads() * 16 * r.width * r.samples * SAMPLE_BYTES
         if r.shading == "phong" or _has_effects(scene):   # the fragment list: 1.25 fragments a pixel
             need += r.width * r.height * FRAGMENT_BYTES_PER_PIXEL
+        if _has_effects(scene):   # what transparency is tested against: each sample's depth and slot
+            need += r.width * r.height * r.samples * SAMPLE_BEHIND_BYTES
     available = _available_bytes()
     if available is not None and need > available:
         raise SceneError(scene.source, "render", "width",

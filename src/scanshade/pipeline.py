@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from scanshade import compiletime
 from scanshade.errors import SceneError
 from scanshade.frame import Lighting, check_frame_memory, drawn_scene, scene_parts
 from scanshade.geometry import transform
@@ -25,20 +26,27 @@ from scanshade.raster import framebuffer
 from scanshade.shading import plan
 
 LINE_MODES = ("wireframe", "hidden-line")
+compiletime.watch()   # before the first kernel is called: its compile or cache load is measured
 
 
 @dataclass
 class RenderStats:
-    """Where a frame's time went (seconds) and how much it drew."""
+    """Where a frame's time went (seconds) and how much it drew. A stage's seconds are its drawing:
+    the kernels compiled or loaded from the cache meanwhile are counted apart, in kernels."""
 
     seconds: dict[str, float] = field(default_factory=dict)
     triangles: int = 0          # submitted, after culling
     clipped_triangles: int = 0  # handed to the rasterizer
     fragments: int = 0          # passed the depth test (or line fragments written)
+    kernels: compiletime.KernelTime = field(default_factory=compiletime.KernelTime)
 
     def add(self, stage: str, since: float) -> float:
         now = time.perf_counter()
-        self.seconds[stage] = self.seconds.get(stage, 0.0) + now - since
+        spent = compiletime.between(since, now)
+        self.kernels.compiled += spent.compiled
+        self.kernels.loaded += spent.loaded
+        self.kernels.compilations += spent.compilations
+        self.seconds[stage] = self.seconds.get(stage, 0.0) + (now - since) - spent.compiled - spent.loaded
         return now
 
 
@@ -56,8 +64,6 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
         from scanshade.effects.passes import render_effects, wants_effects
 
         if mixed or wants_effects(mode, lighting.features):
-            if lighting.features & plan.TRANSPARENCY:
-                _refuse(scene, "transparency", alpha=scene.render.alpha)
             stats.add("shade", t)
             return render_effects(mode, parts, lighting, stats, cover), False
         lighting.features &= ~plan.EFFECTS   # none this mode draws: the plain kernels, as without them
@@ -65,18 +71,13 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
     return draw_filled(mode, parts, lighting, stats, color, cover), True
 
 
-# What the coverage alpha is not drawn with is refused, in one line, not drawn otherwise.
-def _refuse(scene, what, *, alpha):
-    if alpha:
-        raise SceneError(scene.source, "render", "alpha",
-                         f"alpha = true is not drawn with {what}: the coverage alpha is for the filled modes "
-                         "without transparency")
-
-
 def _check_modes(scene):
+    """The coverage alpha is the filled modes': asked of a line mode it is refused, not drawn otherwise."""
     r = scene.render
     if r.alpha and r.shading in LINE_MODES:
-        _refuse(scene, f"shading = {r.shading!r}", alpha=True)
+        raise SceneError(scene.source, "render", "alpha",
+                         f"alpha = true is not drawn with shading = {r.shading!r}: the coverage alpha is for "
+                         "the filled modes")
 
 
 def render_frame(scene, stats: RenderStats | None = None, features: int | None = None,

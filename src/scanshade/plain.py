@@ -246,7 +246,13 @@ def _phong_multisampled(mode, parts, lighting, stats, color, cover):
 
 def _line_quads(parts, scene):
     """Every edge as OpenGL's multisampled line: a rectangle 1 px wide centered on the segment, its
-    ends square (two triangles); (x, y) window coordinates, z, and the triangles."""
+    ends square (two triangles); snapped (x, y) window coordinates, z, and the triangles.
+
+    The ends and the half-width offset across the line are snapped apart and then added, as
+    llvmpipe does (lp_setup_line.c, rectangular lines): the corners are exact on the subpixel grid,
+    and a line's two long sides are parallel there, so one sample more or less at a line's side
+    is not a rounding of the corner's sum."""
+    from scanshade.raster.edges import SUBPIXEL, snap
     from scanshade.raster.lines import triangle_edges
 
     r = scene.render
@@ -258,15 +264,18 @@ def _line_quads(parts, scene):
         scale = np.array([r.width / 2.0, r.height / 2.0, 0.5])
         ends.append(((e0 + 1.0) * scale, (e1 + 1.0) * scale))
     if not ends:
-        return np.zeros((0, 2)), np.zeros(0), np.zeros((0, 3), np.int64)
+        return np.zeros((0, 2), np.int64), np.zeros(0), np.zeros((0, 3), np.int64)
     w0, w1 = np.vstack([e[0] for e in ends]), np.vstack([e[1] for e in ends])
     d = w1[:, :2] - w0[:, :2]
     length = np.hypot(d[:, 0], d[:, 1])
     keep = length > 0.0
     w0, w1, d, length = w0[keep], w1[keep], d[keep], length[keep]
-    half = np.column_stack((-d[:, 1], d[:, 0])) / (2.0 * length[:, None])   # half a pixel across the line
-    corners = np.stack([w0[:, :2] + half, w0[:, :2] - half, w1[:, :2] - half, w1[:, :2] + half], axis=1)
-    depth = np.stack([w0[:, 2], w0[:, 2], w1[:, 2], w1[:, 2]], axis=1)
+    half = snap(np.column_stack((-d[:, 1], d[:, 0])) / (2.0 * length[:, None]))   # half a pixel across
+    s0, s1 = snap(w0[:, :2]), snap(w1[:, :2])
+    corners = np.stack([s0 + half, s0 - half, s1 - half, s1 + half], axis=1)
+    # depth on the line's own plane, constant across it: each corner's projection onto the segment
+    along = ((corners / SUBPIXEL - w0[:, None, :2]) * d[:, None, :]).sum(axis=2) / (length ** 2)[:, None]
+    depth = w0[:, 2:3] + along * (w1[:, 2:3] - w0[:, 2:3])
     base = 4 * np.arange(len(w0))[:, None]
     tris = np.vstack([np.hstack((base, base + 1, base + 2)), np.hstack((base, base + 2, base + 3))])
     return corners.reshape(-1, 2), depth.reshape(-1), tris
@@ -277,15 +286,13 @@ def _lines_multisampled(mode, parts, scene, stats):
     samples are covered by the same rule as a triangle's; hidden-line's faces first, pushed back by
     glPolygonOffset(1, 1) and in the background color, so each line sample is tested against the
     surfaces' own samples. A new frame in window rows."""
-    from scanshade.raster.edges import snap
     from scanshade.raster.multisample import rasterize_ms
 
     r = scene.render
     t = time.perf_counter()
-    xy, z, tris = _line_quads(parts, scene)
+    snapped, z, tris = _line_quads(parts, scene)
     line = np.clip(np.asarray(r.line_color, dtype=np.float64), 0.0, 1.0)
     background = background_rgb(scene).astype(np.float64)
-    snapped = snap(xy)
     xs, ys, zs = snapped[:, 0], snapped[:, 1], z if mode == "hidden-line" else np.zeros(len(z))
     colors, offsets = np.tile(line, (len(xs), 1)), np.zeros(len(tris))
     if mode == "hidden-line":   # the faces, then the lines: in one pass, in that order

@@ -19,27 +19,31 @@ from scanshade.raster.multisample import SAMPLE_PATTERNS, rasterize_ms
 W, H = 24, 20
 
 
-def reference_count(xs, ys, tri, samples):
-    """How many of each pixel's samples triangle `tri` covers, (H, W)."""
+def reference_inside(xs, ys, tri, samples):
+    """(S, H, W) bool: whether triangle `tri` covers each sample of each pixel."""
     a, b, c = (int(v) for v in tri)
     det = (xs[b] - xs[a]) * (ys[c] - ys[a]) - (xs[c] - xs[a]) * (ys[b] - ys[a])
-    count = np.zeros((H, W), np.int64)
+    inside = np.zeros((samples, H, W), bool)
     if det == 0:
-        return count
+        return inside
     if det < 0:
         b, c = c, b   # counter-clockwise: the inside is left of every edge
     px = 256 * np.arange(W, dtype=np.int64)[None, :]
     py = 256 * np.arange(H, dtype=np.int64)[:, None]
-    for ox, oy in SAMPLE_PATTERNS[samples]:
+    for s, (ox, oy) in enumerate(SAMPLE_PATTERNS[samples]):
         x, y = px + ox, py + oy
-        inside = np.ones((H, W), bool)
+        inside[s] = True
         for p, q in ((a, b), (b, c), (c, a)):
             dx, dy = xs[q] - xs[p], ys[q] - ys[p]
             e = dx * (y - ys[p]) - dy * (x - xs[p])
             on_edge_is_in = dy < 0 or (dy == 0 and dx > 0)   # a left edge, or a bottom edge
-            inside &= (e > 0) | ((e == 0) & on_edge_is_in)
-        count += inside
-    return count
+            inside[s] &= (e > 0) | ((e == 0) & on_edge_is_in)
+    return inside
+
+
+def reference_count(xs, ys, tri, samples):
+    """How many of each pixel's samples triangle `tri` covers, (H, W)."""
+    return reference_inside(xs, ys, tri, samples).sum(axis=0)
 
 
 def _draw(xs, ys, tris, samples, stepping="incremental"):
@@ -141,10 +145,10 @@ def test_fragments_are_one_per_pixel_and_primitive_with_the_samples_each_holds()
     tris = np.arange(len(xs)).reshape(-1, 3)
     n_v = len(xs)
     attrs = np.column_stack([np.arange(n_v, dtype=np.float64)] * 2)
-    depth = np.empty((H, W), np.float32)
+    depth, slot = np.empty((H * W, 8), np.float32), np.empty((H * W, 8), np.int8)
     f_attr, f_face, f_weight, start, count, n = multisample_fragments(
         np.asarray(xs, np.int64), np.asarray(ys, np.int64), np.linspace(0.1, 0.9, n_v), np.ones(n_v), attrs, tris,
-        np.arange(len(tris), dtype=np.int32), samples=8, width=W, height=H, depth=depth)
+        np.arange(len(tris), dtype=np.int32), samples=8, width=W, height=H, samples_into=(depth, slot))
     _, cover, _ = _draw(xs, ys, tris, 8)
     held = np.zeros(H * W, np.int64)
     pixels = fragment_pixels(start, count, n)
@@ -153,4 +157,58 @@ def test_fragments_are_one_per_pixel_and_primitive_with_the_samples_each_holds()
     np.testing.assert_array_equal(held.reshape(H, W), np.round(cover * 8).astype(np.int64))
     assert len(set(zip(pixels.tolist(), f_face[:n].tolist()))) == n and (f_face[n:] == -1).all()
     assert f_weight[:n].min() >= 1 and count.max() <= 8
-    assert ((depth == 1.0) == (np.round(cover * 8) < 8)).all()   # the farthest sample: 1 where one is uncovered
+    # each sample's slot names one of its pixel's fragments, the one whose weight counts it
+    assert ((slot >= 0).sum(axis=1) == held).all() and (slot < count[:, None]).all()
+    for p in np.flatnonzero(count)[:50]:
+        np.testing.assert_array_equal(np.bincount(slot[p][slot[p] >= 0], minlength=count[p]),
+                                      f_weight[start[p]:start[p] + count[p]])
+    assert (depth[slot < 0] == 1.0).all() and (depth[slot >= 0] < 1.0).all()
+
+
+@pytest.mark.parametrize("samples", [4, 16])
+def test_transparent_lists_hold_the_samples_each_triangle_is_in_front_at(samples):
+    """Each listed fragment's mask is its covered samples in front of their own opaque depth (here a
+    random 0.25 or 0.75 at every sample, the triangles at 0.5), and every sample so is listed once
+    per triangle; the per-sample composite is the one worked out here, sample by sample."""
+    from scanshade.effects.blend import collect_sample_fragments, composite_multisampled
+
+    rng = np.random.default_rng(samples + 1)
+    tx, ty = _random_triangles(rng, 6)
+    xs, ys = tx.reshape(-1), ty.reshape(-1)
+    tris = np.arange(len(xs)).reshape(-1, 3)
+    sample_depth = rng.choice(np.array([0.25, 0.75], np.float32), (H * W, samples))
+    offsets, depth, face, mask, _, pixel = collect_sample_fragments(
+        xs, ys, np.full(len(xs), 0.5), np.ones(len(xs)), np.zeros((len(xs), 0)), tris,
+        np.arange(len(tris), dtype=np.int32), sample_depth, samples=samples, width=W, height=H)
+    behind = (sample_depth > 0.5).T.reshape(samples, H, W)
+    expected = {}
+    for t, tri in enumerate(tris):
+        front = reference_inside(xs, ys, tri, samples) & behind
+        bits = (front * (1 << np.arange(samples))[:, None, None]).sum(axis=0)
+        for p in np.flatnonzero(bits):
+            expected[(int(p), t)] = int(bits.reshape(-1)[p])
+    assert len(expected) > 50
+    assert {(int(p), int(f)): int(m) for p, f, m in zip(pixel, face, mask)} == expected
+    assert len(face) == len(expected) and (depth == 0.5).all()
+
+    # composite: opaque grey samples (slot 0 of one opaque fragment a pixel), each triangle's layer
+    # a color of its own at alpha 0.5, in submission order at equal depth (ties by color)
+    colors = rng.random((len(tris), 3)).astype(np.float32)
+    frame = np.zeros((H, W, 3), np.float32)
+    cover = np.zeros((H, W), np.float32)
+    opaque = (np.arange(H * W, dtype=np.int64), np.zeros((H * W, samples), np.int8),
+              np.full((H * W, 3), 0.4, np.float32), np.zeros(3, np.float32))
+    composite_multisampled(offsets, depth, mask, colors[face], np.full(len(face), 0.5, np.float32), opaque,
+                           frame, cover)
+    for p in {p for p, _ in expected}:
+        layers = sorted((t for q, t in expected if q == p), key=lambda t: tuple(colors[t]), reverse=True)
+        total = np.zeros(3)
+        for s in range(samples):
+            c = np.full(3, 0.4)
+            for t in layers:   # back to front: the larger color counts as the farther of a tie
+                if expected[(p, t)] >> s & 1:
+                    c = 0.5 * colors[t] + 0.5 * c
+            total += c
+        np.testing.assert_allclose(frame.reshape(-1, 3)[p], total / samples, atol=1e-6)
+    assert (cover == 0).sum() == H * W - len({p for p, _ in expected})   # pixels without layers untouched
+    assert np.allclose(cover[cover > 0], 1.0)   # opaque samples stay opaque under any layer

@@ -78,8 +78,12 @@ def test_the_reference_offers_opengls_four_samples():
     assert set(np.unique(alpha)) == {0.0, 0.25, 0.5, 0.75, 1.0}
 
 
-LINE_SAMPLE_SHARE_MIN = 0.998   # pixels holding the same number of line samples as OpenGL's
-LINE_PSNR_MIN = 39.0
+# Pixels holding the same number of line samples as OpenGL's. What is left (at most 0.06 %, single
+# samples): llvmpipe leaves out line samples in the last column of some of its 64-px tiles, and a
+# line sample half a pixel off its segment, over a steep neighboring face, is a near tie with that
+# face's offset depth.
+LINE_SAMPLE_SHARE_MIN = 0.999
+LINE_PSNR_MIN = FRAME_PSNR_MIN
 
 
 @pytest.mark.parametrize("name", ["teapot", "diffuse_spheres"])

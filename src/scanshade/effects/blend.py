@@ -21,6 +21,13 @@ sorted by depth, ties by the shaded color and alpha, so that even two
 fragments at the very same depth come out the same whichever was listed
 first.
 
+Multisampled, the lists are per sample (collect_sample_fragments,
+composite_samples): a transparent primitive lists one fragment per pixel,
+shaded at the center, with the mask of the samples it covers in front of
+each one's own opaque depth; each sample is its opaque color (the opaque
+fragment it holds) with its mask's fragments composited over it, and the
+pixel is the mean. The layers' order is the one at the pixel's center.
+
 Cost: memory for every transparent fragment in front of the opaque depth
 (depth, face, attributes), and a sort per pixel: insertion sort, fast for
 the few layers a scene has, quadratic in a pixel's layer count.
@@ -32,36 +39,68 @@ import numpy as np
 from numba import njit, prange
 
 from scanshade.kernelargs import as_attributes, as_input
+from scanshade.raster.multisample import ms_list_bands, pattern_reach, sample_pattern
 from scanshade.raster.scanline import bin_triangles, list_kernel
 
 
 def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspective=True, stepping="incremental"):
     """Every fragment of the triangles in front of opaque_depth (window rows), grouped by pixel.
 
-    Takes what raster/scanline.rasterize takes. Returns (offsets, depth,
-    face, attrs, pixel): pixel p's fragments are offsets[p]:offsets[p + 1],
-    in submission order; pixel[k] = y * width + x of fragment k.
+    Takes what raster/scanline.rasterize takes. Returns (offsets, depth, face, attrs, pixel): pixel p's
+    fragments are offsets[p]:offsets[p + 1], in submission order; pixel[k] = y * width + x of fragment k.
     """
     height, width = opaque_depth.shape
-    attrs = as_attributes(attrs, len(xs))
-    tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
-    xs, ys, ids = as_input(xs, np.int64), as_input(ys, np.int64), as_input(ids, np.int32)
-    zs, iws = as_input(zs, np.float64), as_input(iws, np.float64)
+    xs, ys, zs, iws, attrs, tris, ids = _inputs(xs, ys, zs, iws, attrs, tris, ids)
     band_start, band_tris = bin_triangles(ys, tris, height, 0, 0)
     list_bands, anchored = list_kernel(stepping)
-    counts = np.zeros(height * width, np.int64)
-    k_attr = attrs.shape[1]
-    none_f, none_i, none_a = np.zeros(0, np.float32), np.zeros(0, np.int32), np.zeros((0, k_attr), np.float32)
-    list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), anchored, band_start, band_tris, opaque_depth,
-               False, counts, none_f, none_i, none_a)
-    offsets = np.concatenate(([0], np.cumsum(counts)))
-    total = int(offsets[-1])
-    depth, face, frag_attr = np.empty(total, np.float32), np.empty(total, np.int32), np.empty((total, k_attr), np.float32)
-    cursor = offsets[:-1].copy()
-    list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), anchored, band_start, band_tris, opaque_depth,
-               True, cursor, depth, face, frag_attr)
-    pixel = np.repeat(np.arange(height * width, dtype=np.int64), counts)
+
+    def list_pass(write, cursor, depth, face, frag_attr):
+        list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), anchored, band_start, band_tris,
+                   opaque_depth, write, cursor, depth, face, frag_attr)
+
+    offsets, (depth, face, frag_attr), pixel = _two_passes(height * width, attrs.shape[1], list_pass, masked=False)
     return offsets, depth, face, frag_attr, pixel
+
+
+def collect_sample_fragments(xs, ys, zs, iws, attrs, tris, ids, sample_depth, *, samples, width, height,
+                             perspective=True, stepping="incremental"):
+    """collect_fragments multisampled: one fragment per pixel and primitive that covers a sample in
+    front of that sample's opaque depth (sample_depth (height * width, S), window rows), its values
+    and depth at the pixel's center (raster/multisample.py: list_write). Returns (offsets, depth,
+    face, mask, attrs, pixel); mask[k] has bit s set for the samples fragment k is in front at."""
+    pattern = sample_pattern(samples)
+    xs, ys, zs, iws, attrs, tris, ids = _inputs(xs, ys, zs, iws, attrs, tris, ids)
+    band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
+
+    def list_pass(write, cursor, depth, face, mask, frag_attr):
+        ms_list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), stepping == "anchored", pattern,
+                      band_start, band_tris, sample_depth, width, write, cursor, depth, face, mask, frag_attr)
+
+    offsets, (depth, face, mask, frag_attr), pixel = _two_passes(height * width, attrs.shape[1], list_pass,
+                                                                 masked=True)
+    return offsets, depth, face, mask, frag_attr, pixel
+
+
+def _inputs(xs, ys, zs, iws, attrs, tris, ids):
+    return (as_input(xs, np.int64), as_input(ys, np.int64), as_input(zs, np.float64), as_input(iws, np.float64),
+            as_attributes(attrs, len(xs)), as_input(np.reshape(tris, (-1, 3)), np.int64), as_input(ids, np.int32))
+
+
+def _records(n, k_attr, masked):
+    """Room for n fragments: depth, face[, mask], attributes."""
+    mask = (np.empty(n, np.int32),) if masked else ()
+    return (np.empty(n, np.float32), np.empty(n, np.int32), *mask, np.empty((n, k_attr), np.float32))
+
+
+def _two_passes(n_pixels, k_attr, list_pass, masked):
+    """The lists in two passes of one walk: the first counts each pixel's fragments, a prefix sum
+    places them, the second records them. Returns (offsets, records, pixel of each fragment)."""
+    counts = np.zeros(n_pixels, np.int64)
+    list_pass(False, counts, *_records(0, k_attr, masked))
+    offsets = np.concatenate(([0], np.cumsum(counts)))
+    records = _records(int(offsets[-1]), k_attr, masked)
+    list_pass(True, offsets[:-1].copy(), *records)
+    return offsets, records, np.repeat(np.arange(n_pixels, dtype=np.int64), counts)
 
 
 @njit(cache=True, inline="always")
@@ -75,9 +114,30 @@ def _nearer(i, j, depth, color, alpha):
     return alpha[i] < alpha[j]
 
 
+@njit(cache=True, inline="always")
+def _sorted(start, n, depth, color, alpha, order):
+    """order[:n] = the pixel's fragments start..start + n, nearest first (insertion sort)."""
+    for i in range(n):
+        k = start + i
+        j = i
+        while j > 0 and _nearer(k, order[j - 1], depth, color, alpha):
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = k
+
+
+@njit(cache=True, inline="always")
+def _over(k, color, alpha, r, g, b, covered):
+    """Fragment k over (r, g, b) of coverage `covered`: c = a c_k + (1 - a) c, likewise the coverage."""
+    a = float(alpha[k])
+    return (a * color[k, 0] + (1.0 - a) * r, a * color[k, 1] + (1.0 - a) * g, a * color[k, 2] + (1.0 - a) * b,
+            a + (1.0 - a) * covered)
+
+
 @njit(cache=True, parallel=True)
-def composite_lists(offsets, depth, color, alpha, longest, frame):
-    """frame[y, x] = its fragments composited back to front over it: c = a c_front + (1 - a) c_behind.
+def composite_lists(offsets, depth, color, alpha, longest, frame, cover):
+    """frame[y, x] = its fragments composited back to front over it: c = a c_front + (1 - a) c_behind;
+    cover[y, x] (unless cover is empty) likewise, a_out = a + (1 - a) a_behind.
 
     longest: the most fragments any pixel has (the sort's scratch size).
     """
@@ -89,25 +149,73 @@ def composite_lists(offsets, depth, color, alpha, longest, frame):
             start, n = offsets[p], offsets[p + 1] - offsets[p]
             if n == 0:
                 continue
-            for i in range(n):   # insertion sort, nearest first
-                k = start + i
-                j = i
-                while j > 0 and _nearer(k, order[j - 1], depth, color, alpha):
-                    order[j] = order[j - 1]
-                    j -= 1
-                order[j] = k
+            _sorted(start, n, depth, color, alpha, order)
             r, g, b = float(frame[y, x, 0]), float(frame[y, x, 1]), float(frame[y, x, 2])
+            covered = float(cover[y, x]) if cover.shape[0] > 0 else 0.0
             for i in range(n - 1, -1, -1):
-                k = order[i]
-                a = float(alpha[k])
-                r = a * color[k, 0] + (1.0 - a) * r
-                g = a * color[k, 1] + (1.0 - a) * g
-                b = a * color[k, 2] + (1.0 - a) * b
+                r, g, b, covered = _over(order[i], color, alpha, r, g, b, covered)
             frame[y, x, 0], frame[y, x, 1], frame[y, x, 2] = r, g, b
+            if cover.shape[0] > 0:
+                cover[y, x] = covered
 
 
-def composite(offsets, depth, color, alpha, frame) -> None:
-    """Composite the pixel lists (collect_fragments' offsets) over frame, in place."""
+@njit(cache=True, parallel=True)
+def composite_samples(offsets, depth, mask, color, alpha, longest, opaque_start, sample_slot, opaque_color,
+                      background, frame, cover):
+    """composite_lists per sample: each sample of a pixel with fragments is its opaque color (the
+    opaque fragment it holds, sample_slot; else the background) with the fragments in front of it
+    (mask) composited back to front, in the pixel's order; frame[y, x] is the samples' mean, cover
+    (unless empty) the mean of their alphas (1 opaque, 0 background). A pixel without fragments
+    keeps what the opaque resolve gave it."""
+    height, width, n_samples = frame.shape[0], frame.shape[1], sample_slot.shape[1]
+    for y in prange(height):
+        order = np.empty(longest, np.int64)
+        for x in range(width):
+            p = y * width + x
+            start, n = offsets[p], offsets[p + 1] - offsets[p]
+            if n == 0:
+                continue
+            _sorted(start, n, depth, color, alpha, order)
+            total = np.zeros(4)
+            for s in range(n_samples):
+                slot = sample_slot[p, s]
+                if slot >= 0:
+                    o = opaque_start[p] + slot
+                    r, g, b = float(opaque_color[o, 0]), float(opaque_color[o, 1]), float(opaque_color[o, 2])
+                    covered = 1.0
+                else:
+                    r, g, b, covered = float(background[0]), float(background[1]), float(background[2]), 0.0
+                for i in range(n - 1, -1, -1):
+                    if (mask[order[i]] >> s) & 1:
+                        r, g, b, covered = _over(order[i], color, alpha, r, g, b, covered)
+                total[0] += r
+                total[1] += g
+                total[2] += b
+                total[3] += covered
+            for c in range(3):
+                frame[y, x, c] = total[c] / n_samples
+            if cover.shape[0] > 0:
+                cover[y, x] = total[3] / n_samples
+
+
+_NO_COVER = np.zeros((0, 0), np.float32)
+
+
+def composite(offsets, depth, color, alpha, frame, cover=None) -> None:
+    """Composite the pixel lists (collect_fragments' offsets) over frame, in place; and over cover,
+    the covered fraction of each pixel (window rows), unless None."""
     if len(depth):
         composite_lists(offsets, depth, np.ascontiguousarray(color, dtype=np.float32),
-                        np.ascontiguousarray(alpha, dtype=np.float32), int(np.diff(offsets).max()), frame)
+                        np.ascontiguousarray(alpha, dtype=np.float32), int(np.diff(offsets).max()), frame,
+                        _NO_COVER if cover is None else cover)
+
+
+def composite_multisampled(offsets, depth, mask, color, alpha, opaque, frame, cover=None) -> None:
+    """Composite collect_sample_fragments' lists per sample over the opaque samples, in place:
+    opaque = (pix_start, sample_slot, shaded colors, background) of the opaque pass's fragments."""
+    if len(depth):
+        start, slots, opaque_color, background = opaque
+        composite_samples(offsets, depth, mask, np.ascontiguousarray(color, dtype=np.float32),
+                          np.ascontiguousarray(alpha, dtype=np.float32), int(np.diff(offsets).max()), start, slots,
+                          np.ascontiguousarray(opaque_color, dtype=np.float32), background, frame,
+                          _NO_COVER if cover is None else cover)

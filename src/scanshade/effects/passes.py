@@ -317,16 +317,17 @@ def _to_window(batch, scene, stats):
     return xs, ys, zs, iws, attrs, tris, src.astype(np.int32)
 
 
-def _opaque_pass(ctx, items, color, stats, cover=None):
-    """Draws the opaque items into color (window rows); returns the depth buffer. cover, unless None,
-    gets each pixel's covered fraction (window rows)."""
+def _opaque_pass(ctx, items, color, stats, cover=None, behind=False):
+    """Draws the opaque items into color (window rows); cover, unless None, gets each pixel's covered
+    fraction (window rows). Returns, with behind, what the transparent pass is tested against: the
+    depth buffer, or multisampled, an OpaqueSamples."""
     r = ctx.scene.render
+    if r.samples > 1:
+        return _opaque_pass_ms(ctx, items, color, stats, cover, behind)
     if not items:
         if cover is not None:
             cover[:] = 0.0
         return np.ones((r.height, r.width), np.float32)
-    if r.samples > 1:
-        return _opaque_pass_ms(ctx, items, color, stats, cover)
     t = time.perf_counter()
     batch = _batch(ctx, items)
     xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
@@ -351,19 +352,38 @@ def _opaque_pass(ctx, items, color, stats, cover=None):
     return depth
 
 
-def _opaque_pass_ms(ctx, items, color, stats, cover):
+@dataclass
+class OpaqueSamples:
+    """The opaque pass's samples, multisampled: each sample's depth and which of its pixel's
+    fragments holds it ((pixels, S), window rows), and those fragments' colors (pix_start into shaded)."""
+    depth: np.ndarray
+    slot: np.ndarray
+    pix_start: np.ndarray
+    shaded: np.ndarray
+
+
+def _opaque_pass_ms(ctx, items, color, stats, cover, behind):
     """The opaque pass multisampled (raster/multisample.py): one fragment per pixel and primitive,
     shaded as a single-sampled pixel is (its shadow test, its texel at the pixel's center), resolved
-    by the samples it holds. Returns each pixel's farthest sample depth, for the transparent pass."""
+    by the samples it holds."""
     r = ctx.scene.render
+    n_pixels = r.height * r.width
+    samples_into = ((np.empty((n_pixels, r.samples), np.float32), np.empty((n_pixels, r.samples), np.int8))
+                    if behind else None)
+    if not items:
+        if cover is not None:
+            cover[:] = 0.0
+        if behind:
+            samples_into[0][:], samples_into[1][:] = 1.0, -1
+            return OpaqueSamples(*samples_into, np.zeros(n_pixels, np.int64), np.zeros((0, 3), np.float32))
+        return None
     t = time.perf_counter()
     batch = _batch(ctx, items)
     xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
     t = stats.add("geometry", t)
-    depth = np.empty((r.height, r.width), np.float32)
     f_attr, f_face, f_weight, pix_start, pix_count, n = multisample_fragments(
         xs, ys, zs, iws, attrs, tris, src, samples=r.samples, width=r.width, height=r.height,
-        perspective=r.interpolation == "perspective", stepping=r.stepping, depth=depth)
+        perspective=r.interpolation == "perspective", stepping=r.stepping, samples_into=samples_into)
     stats.fragments += n
     t = stats.add("raster", t)
     shaded, _ = _shade(ctx, batch, fragment_rows(f_attr, n), np.ascontiguousarray(f_face[:n]),
@@ -372,11 +392,12 @@ def _opaque_pass_ms(ctx, items, color, stats, cover):
                       background_rgb(ctx.scene).astype(np.float64), False, color,
                       cover if cover is not None else np.zeros((0, 0), np.float32))
     stats.add("shade", t)
-    return depth
+    return OpaqueSamples(*samples_into, pix_start, shaded) if behind else None
 
 
-def _transparent_pass(ctx, items, depth, color, stats):
-    """Composites the transparent items' fragments in front of depth over color (window rows)."""
+def _transparent_pass(ctx, items, behind, color, stats, cover=None):
+    """Composites the transparent items' fragments in front of the opaque pass (behind) over color
+    and cover (window rows): per pixel, or multisampled, per sample."""
     if not items:
         return
     r = ctx.scene.render
@@ -384,12 +405,23 @@ def _transparent_pass(ctx, items, depth, color, stats):
     batch = _batch(ctx, items)
     xs, ys, zs, iws, attrs, tris, src = _to_window(batch, ctx.scene, stats)
     t = stats.add("geometry", t)
-    offsets, frag_depth, faces, frag_attrs, pixels = blend.collect_fragments(
-        xs, ys, zs, iws, attrs, tris, src, depth, perspective=r.interpolation == "perspective", stepping=r.stepping)
+    perspective = r.interpolation == "perspective"
+    if r.samples > 1:
+        offsets, frag_depth, faces, mask, frag_attrs, pixels = blend.collect_sample_fragments(
+            xs, ys, zs, iws, attrs, tris, src, behind.depth, samples=r.samples, width=r.width, height=r.height,
+            perspective=perspective, stepping=r.stepping)
+    else:
+        offsets, frag_depth, faces, frag_attrs, pixels = blend.collect_fragments(
+            xs, ys, zs, iws, attrs, tris, src, behind, perspective=perspective, stepping=r.stepping)
     stats.fragments += len(frag_depth)
     t = stats.add("raster", t)
     shaded, alpha = _shade(ctx, batch, frag_attrs, faces, pixels)
-    blend.composite(offsets, frag_depth, shaded, alpha, color)
+    if r.samples > 1:
+        blend.composite_multisampled(offsets, frag_depth, mask, shaded, alpha,
+                                     (behind.pix_start, behind.slot, behind.shaded, background_rgb(ctx.scene)),
+                                     color, cover)
+    else:
+        blend.composite(offsets, frag_depth, shaded, alpha, color, cover)
     stats.add("shade", t)
 
 
@@ -407,8 +439,9 @@ def render_effects(mode, parts, lighting, stats, cover=None):
     """The filled modes with effects: a new frame in window order (row 0 at the bottom).
 
     parts: every object's (frame.py: scene_parts); lighting: the frame's
-    (frame.py: Lighting), whose scene is drawn; cover, unless None, gets the opaque objects'
-    covered fraction of each pixel (window rows).
+    (frame.py: Lighting), whose scene is drawn; cover, unless None, gets each pixel's coverage
+    alpha (window rows): the fraction of its samples covered, transparent layers composited over
+    it as their colors are (a_out = a + (1 - a) a_behind).
     """
     scene = lighting.scene
     plan = effect_plan.make_plan(scene)
@@ -419,6 +452,6 @@ def render_effects(mode, parts, lighting, stats, cover=None):
     opaque, transparent = _items(ctx, parts)
     stats.add("shade", t)
     color = cleared_frame(scene)
-    depth = _opaque_pass(ctx, opaque, color, stats, cover)
-    _transparent_pass(ctx, transparent, depth, color, stats)
+    behind = _opaque_pass(ctx, opaque, color, stats, cover, behind=bool(transparent))
+    _transparent_pass(ctx, transparent, behind, color, stats, cover)
     return color

@@ -55,6 +55,11 @@ frame of more is drawn again with room for all. A fragment is K float32
 attributes, its face and its count: 32 bytes for Phong's six, 83 MB at
 1920x1080, 330 MB at 3840x2160.
 
+Transparency's fragments are listed by the same walk with another
+writer (list_write, ms_list_bands): one per pixel and primitive that
+covers a sample in front of that sample's opaque depth, with the mask of
+those samples, counted in a first pass and recorded in a second.
+
 Memory: a band's samples are band-local, BAND rows x width x S of depth
 (float32), id (int32) and the color (C float32), one set a lane: 16 x 1920
 x 4 x 20 bytes = 2.5 MB at 1920 px and 4 samples, 9.8 MB at 16. A band is
@@ -99,6 +104,12 @@ def sample_pattern(samples: int) -> np.ndarray:
     if samples not in SAMPLE_PATTERNS:
         raise ValueError(f"samples must be one of {', '.join(map(str, SAMPLE_COUNTS))}, got {samples!r}")
     return np.array(SAMPLE_PATTERNS[samples], dtype=np.int64)
+
+
+def pattern_reach(pattern) -> tuple[int, int]:
+    """How far (1/256 px) a pattern's samples lie below and above their pixels' centers: a triangle
+    is binned to the bands whose samples it may cover."""
+    return int(pattern[:, 1].max()) - HALF, HALF - int(pattern[:, 1].min())
 
 
 @njit(cache=True, inline="always")
@@ -180,18 +191,84 @@ def _step_samples(y, ms, n_samples, maj, bot, top):
 
 
 @njit(cache=True, inline="always")
+def _center_values(row, gx, k, lo, hi, perspective, out, n):
+    """The n attributes at the center of the span's k-th pixel, as OpenGL takes them: extrapolated
+    where the center lies outside the triangle; a channel equal at the three vertices is that value."""
+    scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
+    for c in range(n):
+        out[c] = lo[A + c] if lo[A + c] == hi[A + c] else (row[A + c] + k * gx[A + c]) * scale
+
+
+@njit(cache=True, inline="always")
+def depth_write(y, yy, x, k, row, gx, lo, hi, dz, z_offset, ql, qr, tri_id, perspective, pix, target):
+    """The sample writer: target = (touched, sdepth, sid, scolor), the band's sample buffers. Each
+    covered sample of the pixel depth-tested and, where it wins, given the fragment's depth, id and
+    values (computed once, at the center, when a first sample wins); returns the samples written."""
+    sdepth, sid, scolor = target[1], target[2], target[3]
+    zc = row[Z] + k * gx[Z]
+    lit = False
+    written = 0
+    for s in range(ql.shape[0]):
+        if x < ql[s] or x >= qr[s]:
+            continue
+        z = np.float32(min(max(zc + dz[s], lo[Z]), hi[Z]) + z_offset)
+        if z >= sdepth[yy, x, s]:
+            continue
+        if not lit:
+            _center_values(row, gx, k, lo, hi, perspective, pix, scolor.shape[3])
+            lit = True
+        sdepth[yy, x, s] = z
+        sid[yy, x, s] = tri_id
+        for c in range(scolor.shape[3]):
+            scolor[yy, x, s, c] = pix[c]
+        written += 1
+    return written
+
+
+@njit(cache=True, inline="always")
+def list_write(y, yy, x, k, row, gx, lo, hi, dz, z_offset, ql, qr, tri_id, perspective, pix, target):
+    """The list writer: target = (touched, sample_depth, write, cursor, frag_depth, frag_face,
+    frag_mask, frag_attr, width). The pixel's fragment, if it covers a sample in front of that sample's
+    opaque depth (sample_depth[y width + x, s]), without depth writes or offset: with write False
+    counted (cursor[pixel] += 1), with write True recorded at cursor[pixel]: its depth at the
+    center, its face, the mask of those samples (bit s) and its values at the center."""
+    sample_depth, write, cursor, width = target[1], target[2], target[3], target[8]
+    p = y * width + x
+    zc = row[Z] + k * gx[Z]
+    mask = 0
+    for s in range(ql.shape[0]):
+        if x >= ql[s] and x < qr[s] and np.float32(min(max(zc + dz[s], lo[Z]), hi[Z])) < sample_depth[p, s]:
+            mask |= 1 << s
+    if mask == 0:
+        return 0
+    i = cursor[p]
+    cursor[p] = i + 1
+    if write:
+        frag_attr = target[7]
+        target[4][i] = np.float32(min(max(zc, lo[Z]), hi[Z]))
+        target[5][i] = tri_id
+        target[6][i] = mask
+        _center_values(row, gx, k, lo, hi, perspective, pix, frag_attr.shape[1])
+        for c in range(frag_attr.shape[1]):
+            frag_attr[i, c] = pix[c]
+    return 1
+
+
+@njit(cache=True, inline="always")
 def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, width, anchored, pattern,
-             scratch, ms, sdepth, sid, scolor, touched):
-    """Triangle t's samples in rows [band_y0, band_y1) depth-tested into the band's sample buffers,
-    each row's span added to the row's touched range; returns the samples written."""
+             scratch, ms, write_pixel, target):
+    """Triangle t's samples in rows [band_y0, band_y1), each pixel of each row's span handed to
+    write_pixel (depth_write or list_write) with target, the span added to the row's touched range
+    (target[0]); returns what the writer counted."""
     vals, gx, gy, row, lo, hi, steps, pix = scratch
     ql, qr, dz = ms[7], ms[8], ms[9]
+    touched = target[0]
     v0, v1, v2 = sort_by_y(xs, ys, tris[t, 0], tris[t, 1], tris[t, 2])
     det = (xs[v1] - xs[v0]) * (ys[v2] - ys[v0]) - (xs[v2] - xs[v0]) * (ys[v1] - ys[v0])
     if det == 0:
         return 0
     r_begin, r_end = _sample_rows(t, band_y0, band_y1, xs, ys, v0, v1, v2, pattern, ms)
-    n_samples, n_chan, k_attr = pattern.shape[0], vals.shape[1], attrs.shape[1]
+    n_samples, n_chan = pattern.shape[0], vals.shape[1]
     major_left = det > 0
     z_offset = 0.0
     maj = _edge_steps(xs[v0], ys[v0], xs[v2], ys[v2])
@@ -219,27 +296,8 @@ def _walk_ms(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offsets, pe
             while xb < x_end:
                 xe = min(xb + length, x_end)
                 for x in range(xb, xe):
-                    k = x - xb
-                    zc = row[Z] + k * gx[Z]
-                    lit = False
-                    for s in range(n_samples):
-                        if x < ql[s] or x >= qr[s]:
-                            continue
-                        z = np.float32(min(max(zc + dz[s], lo[Z]), hi[Z]) + z_offset)
-                        if z >= sdepth[yy, x, s]:
-                            continue
-                        if not lit:   # the fragment's color: once, at the pixel's center
-                            scale = 1.0 / min(max(row[IW] + k * gx[IW], lo[IW]), hi[IW]) if perspective else 1.0
-                            for c in range(k_attr):
-                                # extrapolated where the center lies outside, as OpenGL does; a
-                                # channel equal at the three vertices is that value everywhere
-                                pix[c] = lo[A + c] if lo[A + c] == hi[A + c] else (row[A + c] + k * gx[A + c]) * scale
-                            lit = True
-                        sdepth[yy, x, s] = z
-                        sid[yy, x, s] = ids[t]
-                        for c in range(k_attr):
-                            scolor[yy, x, s, c] = pix[c]
-                        written += 1
+                    written += write_pixel(y, yy, x, x - xb, row, gx, lo, hi, dz, z_offset, ql, qr, ids[t],
+                                           perspective, pix, target)
                 for c in range(n_chan):
                     row[c] += length * gx[c]
                 xb = xe
@@ -256,8 +314,38 @@ def _draw_band_ms(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offsets, pers
     written = 0
     for t in band:
         written += _walk_ms(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, width, anchored,
-                            pattern, scratch, ms, sdepth, sid, scolor, touched)
+                            pattern, scratch, ms, depth_write, (touched, sdepth, sid, scolor))
     return written
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _list_band_ms(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, no_offsets, perspective, anchored, pattern,
+                  scratch, ms, target):
+    """The triangles `band` listed (list_write): one call a band, as _draw_band_ms."""
+    found = 0
+    for t in band:
+        found += _walk_ms(t, y0, y1, xs, ys, zs, iws, attrs, tris, ids, no_offsets, perspective, target[8],
+                          anchored, pattern, scratch, ms, list_write, target)
+    return found
+
+
+@njit(cache=True, parallel=True)
+def ms_list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start, band_tris,
+                  sample_depth, width, write, cursor, frag_depth, frag_face, frag_mask, frag_attr):
+    """The fragments in front of the opaque samples (sample_depth, (pixels, S), window rows), one
+    per pixel and primitive with the mask of its samples in front: counted into cursor (write
+    False) or recorded at cursor (write True), advancing it. Bands in parallel, as bin_triangles
+    binned them: a band's pixels are written by one thread, in submission order."""
+    height = cursor.shape[0] // width
+    found = np.zeros(band_start.shape[0] - 1, np.int64)
+    no_offsets = np.zeros(0)
+    for b in prange(band_start.shape[0] - 1):
+        touched = np.empty((BAND, 2), np.int64)   # the walk's record of spans, not read here
+        target = (touched, sample_depth, write, cursor, frag_depth, frag_face, frag_mask, frag_attr, width)
+        found[b] = _list_band_ms(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height),
+                                 xs, ys, zs, iws, attrs, tris, ids, no_offsets, perspective, anchored, pattern,
+                                 _scratch(attrs.shape[1] + A), _ms_scratch(pattern.shape[0]), target)
+    return found.sum()
 
 
 @njit(cache=True, inline="always")
@@ -361,13 +449,14 @@ def _slots(sid, yy, x, n_samples, slot):
 
 @njit(cache=True, inline="always")
 def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight, pix_start,
-                    pix_count, pix_depth):
+                    pix_count, sample_depth, sample_slot):
     """The band's fragments, one per pixel and primitive, listed in slots reserved from counter:
     each with the attributes of the first sample it holds (in row planes: fragment k's channel c
     at f_attr[k // W, c, k % W]), its primitive and its sample count, and
     each pixel's list contiguous, in the order of its samples. Returns the fragments found (none
     is written when the list would overflow; the caller then draws again with room for them all).
-    pix_depth, unless empty, gets each pixel's farthest sample depth (1 where a sample is uncovered)."""
+    sample_depth and sample_slot, unless empty, get each pixel's samples: depth (1 where uncovered)
+    and which of the pixel's fragments holds each (-1 for none), for the transparent pass."""
     width, n_samples, k_attr = sid.shape[1], sid.shape[2], sattr.shape[3]
     total = 0
     for y in range(y0, y1):
@@ -384,15 +473,14 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, 
             p = y * width + x
             if x < touched[yy, 0] or x >= touched[yy, 1]:   # no triangle came near
                 pix_start[p], pix_count[p] = k, 0
-                if pix_depth.shape[0] > 0:
-                    pix_depth[p] = 1.0
+                if sample_depth.shape[0] > 0:
+                    for s in range(n_samples):
+                        sample_depth[p, s], sample_slot[p, s] = 1.0, -1
                 continue
             n = _slots(sid, yy, x, n_samples, slot)
-            if pix_depth.shape[0] > 0:
-                far = sdepth[yy, x, 0]
-                for s in range(1, n_samples):
-                    far = max(far, sdepth[yy, x, s])
-                pix_depth[p] = far
+            if sample_depth.shape[0] > 0:
+                for s in range(n_samples):
+                    sample_depth[p, s], sample_slot[p, s] = sdepth[yy, x, s], slot[s]
             pix_start[p] = k
             pix_count[p] = n
             for r in range(n):
@@ -413,7 +501,8 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, 
 
 @njit(cache=True, parallel=True)
 def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start, band_tris,
-                      width, counter, f_attr, f_face, f_weight, pix_start, pix_count, pix_depth, n_lanes):
+                      width, counter, f_attr, f_face, f_weight, pix_start, pix_count, sample_depth, sample_slot,
+                      n_lanes):
     """ms_bands for fragments shaded after rasterizing (Phong): each band's samples drawn as there,
     then listed as one fragment per pixel and primitive (_band_fragments); pixels p = y width + x
     in window rows. Returns how many fragments the frame has."""
@@ -438,7 +527,7 @@ def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, 
             _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
                           no_offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr, touched)
             found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight,
-                                       pix_start, pix_count, pix_depth)
+                                       pix_start, pix_count, sample_depth, sample_slot)
             b = take(bands)
     return found.sum()
 
@@ -478,33 +567,34 @@ def fragment_pixels(pix_start, pix_count, n: int) -> np.ndarray:
 
 
 def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, height, perspective=True,
-                          stepping="incremental", depth=None):
+                          stepping="incremental", samples_into=None):
     """The fragments of triangles drawn multisampled, one per pixel and primitive, to be shaded and
     resolved (resolve_fragments), in this thread's scratch buffers (raster/framebuffer.py: the next
     frame of the size reuses them): (attrs in row planes (rows, K, width) float32, fragment k at
     [k // width, :, k % width], as a frame's planes are (Phong's vector kernel shades them as
     one); faces (rows * width,) int32, -1 past the N fragments; weights, samples held; pix_start,
-    pix_count (height * width) of each pixel's fragments, window rows; N). depth, a
-    (height, width) float32 array, gets each pixel's farthest sample depth (what transparency's
-    lists are tested against)."""
+    pix_count (height * width) of each pixel's fragments, window rows; N). samples_into, unless
+    None, is (depth, slot), (height * width, S) float32 and int8 arrays for each pixel's samples:
+    their depth and which of the pixel's fragments each holds (-1 for none), what transparency's
+    lists are tested and composited against (collect_sample_fragments)."""
     pattern = sample_pattern(samples)
     attrs = as_attributes(attrs, len(xs))
     xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
-    below, above = int(pattern[:, 1].max()) - HALF, HALF - int(pattern[:, 1].min())
-    band_start, band_tris = bin_triangles(ys, tris, height, below, above)
+    band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
     args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
             bool(perspective), stepping == "anchored", pattern, band_start, band_tris, width)
     # This thread's buffers from its last frame of the size: fresh pages would cost a page fault each.
     pix_start = scratch("ms_pix_start", (height * width,), np.int64)
     pix_count = scratch("ms_pix_count", (height * width,), np.int32)
-    pix_depth = np.zeros(0, np.float32) if depth is None else depth.reshape(-1)
+    if samples_into is None:
+        samples_into = (np.zeros((0, samples), np.float32), np.zeros((0, samples), np.int8))
     rows = height + height // 4   # every pixel once, and a quarter more for edges
     while True:
         counter = np.zeros(1, np.int64)
         f_attr = scratch("ms_attr", (rows, attrs.shape[1], width), np.float32)
         f_face, f_weight = scratch("ms_face", (rows * width,), np.int32), scratch("ms_weight", (rows * width,), np.int32)
-        n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count, pix_depth,
+        n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count, *samples_into,
                                   lanes(len(band_start) - 1)))
         if n <= rows * width:
             f_face[n:] = -1   # the rows' tail: no fragment
@@ -514,6 +604,8 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
 
 def fragment_rows(f_attr, n: int) -> np.ndarray:
     """(n, K) float32: the attributes of multisample_fragments' n fragments, one row each."""
+    if f_attr.shape[1] == 0:   # an unlit frame without texture carries nothing
+        return np.zeros((n, 0), np.float32)
     return np.ascontiguousarray(f_attr.transpose(0, 2, 1).reshape(-1, f_attr.shape[1])[:n])
 
 
@@ -536,8 +628,7 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
         raise ValueError(f"{colors.shape[1]} color channels for a frame of {color.shape[2]}")
     xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
-    below, above = int(pattern[:, 1].max()) - HALF, HALF - int(pattern[:, 1].min())
-    band_start, band_tris = bin_triangles(ys, tris, height, below, above)
+    band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
     cover = np.zeros((0, 0), np.float32) if cover is None else cover
     offsets = as_input(np.zeros(0) if offsets is None else offsets, np.float64)   # one signature either way
     written = ms_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), colors, tris,
