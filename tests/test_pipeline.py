@@ -7,6 +7,7 @@ import pytest
 
 import scanshade
 from scanshade.pipeline import RenderStats
+from scanshade.raster.tasks import task_counter
 from scanshade.scene.load import scene_from_dict
 
 
@@ -188,7 +189,7 @@ def test_phong_shading_kernel_normalizes_any_length():
     out = np.zeros((1, 3, 3), np.float32)
     call_variant(shade_pixels, 8, row_planes(attr), np.zeros((1, 3), np.int32), np.zeros(1, np.int64),
                  np.zeros(1, bool), np.zeros((1, 3)), mat, lights, np.array([0.2, 0.2, 0.2]),
-                 ALL_FEATURES & ~LOCAL_VIEWER & ~REFLECTION, np.zeros(3, np.float32), out, 2)
+                 ALL_FEATURES & ~LOCAL_VIEWER & ~REFLECTION, np.zeros(3, np.float32), out, task_counter())
     np.testing.assert_allclose(out[0, 1], out[0, 0], atol=1e-6)
     np.testing.assert_allclose(out[0, 2], out[0, 0], atol=1e-6)
     assert out[0, 0, 0] > 0.5

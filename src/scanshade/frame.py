@@ -23,6 +23,7 @@ from scanshade.errors import SceneError
 from scanshade.geometry import transform
 from scanshade.geometry.vertex import object_geometry
 from scanshade.kernelargs import as_input
+from scanshade.lanes import LANE_BLOCK, blocks, lanes, run_lanes
 from scanshade.raster import framebuffer
 from scanshade.raster.edges import window_coords
 from scanshade.shading import lighting, plan
@@ -127,7 +128,8 @@ def window(pos: np.ndarray, width: int, height: int):
     """Divide and viewport of clipped vertices: snapped x, y; z; 1/w (raster/edges.py: window_coords)."""
     n = len(pos)
     xs, ys, zs, iws = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n), np.empty(n)
-    window_coords(as_input(pos, np.float64), float(width), float(height), xs, ys, zs, iws)
+    run_lanes(window_coords, lanes(blocks(n, LANE_BLOCK)), as_input(pos, np.float64), float(width),
+              float(height), xs, ys, zs, iws)
     return xs, ys, zs, iws
 
 

@@ -22,7 +22,7 @@ from scanshade.frame import Part, background_rgb, cleared_frame, flat_inputs, un
 from scanshade.geometry.clip import clip_segments, clip_triangles
 from scanshade.raster import framebuffer
 from scanshade.raster.scanline import rasterize
-from scanshade.raster.tasks import lanes
+from scanshade.raster.tasks import task_counter
 from scanshade.shading import plan
 from scanshade.shading.faces import paint_faces
 from scanshade.shading.pixels import shade_pixels
@@ -111,7 +111,8 @@ def _shade_phong(parts, lighting, attr_buf, id_buf, color, stats):
     face_material = np.concatenate([np.where(p.back, 2 * i + 1, 2 * i) for i, p in enumerate(parts)])
     call_variant(shade_pixels, 8, attr_buf, id_buf, face_material, np.concatenate([p.back for p in parts]),
                  np.vstack([p.face_normals for p in parts]), materials, lighting.lights, lighting.ambient,
-                 plan.kernel_bits(lighting.features), background_rgb(lighting.scene), color, lanes(len(color)))
+                 plan.kernel_bits(lighting.features), background_rgb(lighting.scene), color, task_counter(),
+                 work=len(color))
     stats.add("shade", t)
     return color
 
@@ -236,7 +237,7 @@ def _phong_multisampled(mode, parts, lighting, stats, color, cover):
     call_variant(shade_pixels, 8, f_attr[:rows], f_face[:rows * r.width].reshape(rows, r.width), face_material,
                  np.concatenate([p.back for p in parts]), np.vstack([p.face_normals for p in parts]), materials,
                  lighting.lights, lighting.ambient, plan.kernel_bits(lighting.features), background_rgb(scene), lit,
-                 lanes(rows))
+                 task_counter(), work=rows)
     shaded = lit.reshape(-1, 3)[:n]
     resolve_fragments(pix_start, pix_count, f_weight, shaded, r.samples, background_rgb(scene).astype(np.float64),
                       True, color, cover if cover is not None else np.zeros((0, 0), np.float32))

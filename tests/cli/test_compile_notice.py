@@ -29,6 +29,7 @@ def _command(*args, miss=False):
 
 
 def test_a_command_that_compiles_says_so_once_and_stats_count_it(tmp_path):
+    _command("render", TEAPOT, "-o", tmp_path / "warm.png", "--size", "64x48")   # the cache filled
     done = _command("render", TEAPOT, "-o", tmp_path / "a.png", "--size", "64x48", "--stats", miss=True)
     assert done.returncode == 0, done.stderr
     assert done.stderr.splitlines() == [ANNOUNCEMENT]

@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 import numba
-from numba import njit, prange
+from numba import njit
 
 from scanshade.kernelargs import as_input
 from scanshade.raster.edges import SUBPIXEL, snap, window_coords
 from scanshade.raster.scanline import BAND, bin_triangles, rasterize
-from scanshade.raster.tasks import lanes, take, task_counter
+from scanshade.lanes import lanes, run_lanes
+from scanshade.raster.tasks import take, task_counter
 
 # The right triangle of test_scanline.py, its corner on the center of pixel (1, 1).
 CORNER = [[1.5, 1.5], [5.5, 1.5], [1.5, 5.5]]
@@ -112,7 +113,7 @@ def test_window_coords_match_the_numpy_viewport_transform():
     pos[:, 3] = rng.uniform(0.2, 4.0, 500)
     xs, ys = np.empty(500, np.int64), np.empty(500, np.int64)
     zs, iws = np.empty(500), np.empty(500)
-    window_coords(as_input(pos, np.float64), 640.0, 480.0, xs, ys, zs, iws)
+    run_lanes(window_coords, 2, as_input(pos, np.float64), 640.0, 480.0, xs, ys, zs, iws)
     ndc = pos[:, :3] / pos[:, 3:]
     fixed = snap(np.column_stack(((ndc[:, 0] + 1.0) * 320.0, (ndc[:, 1] + 1.0) * 240.0)))
     np.testing.assert_array_equal(xs, fixed[:, 0])
@@ -128,7 +129,7 @@ def test_window_coords_give_zeros_for_vertices_no_triangle_can_use():
                     [np.nan, 0.0, 0.0, 1.0], [0.0, np.inf, 0.0, 1.0]])
     xs, ys = np.full(5, 9, np.int64), np.full(5, 9, np.int64)
     zs, iws = np.full(5, 9.0), np.full(5, 9.0)
-    window_coords(as_input(pos, np.float64), 64.0, 64.0, xs, ys, zs, iws)
+    run_lanes(window_coords, 2, as_input(pos, np.float64), 64.0, 64.0, xs, ys, zs, iws)
     assert xs.tolist() == [0] * 5 and ys.tolist() == [0] * 5
     assert zs.tolist() == [0.0] * 5 and iws.tolist() == [0.0] * 5
 
@@ -156,27 +157,32 @@ def test_clears_and_fills_reach_every_pixel_and_channel_of_any_width(width, imag
     assert (a[uncovered] == [-1.0, 2.0]).all()
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _hand_out_lane(lane, lanes, n, counter, owner, taken, stop):
+    t = take(counter)
+    while t < n:
+        owner[t] = lane
+        taken[lane] += 1
+        t = take(counter)
+    stop[lane] = t
+
+
 def _hand_out(n, n_lanes):
     """Which lane took each of n tasks, how many each lane took, and the task that stopped each lane."""
-    counter = task_counter()
     owner = np.full(n, -1, np.int64)
     taken = np.zeros(n_lanes, np.int64)
     stop = np.zeros(n_lanes, np.int64)
-    for lane in prange(n_lanes):
-        t = take(counter)
-        while t < n:
-            owner[t] = lane
-            taken[lane] += 1
-            t = take(counter)
-        stop[lane] = t
+    run_lanes(_hand_out_lane, n_lanes, n, task_counter(), owner, taken, stop)
     return owner, taken, stop
 
 
 @pytest.mark.parametrize("n", [0, 1, 2, 3, 68, 1080, 100_000])
-def test_the_lanes_take_every_task_exactly_once(n):
+@pytest.mark.parametrize("more", [False, True])
+def test_the_lanes_take_every_task_exactly_once(n, more):
     n_lanes = lanes(n)
     assert n_lanes == max(1, min(numba.get_num_threads(), n))
+    if more:   # more lanes than threads, all running at once
+        n_lanes = max(1, min(n, 6))
     owner, taken, stop = _hand_out(n, n_lanes)
     assert taken.shape == (n_lanes,)
     assert (owner >= 0).all() and (owner < n_lanes).all()

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from scanshade.kernelargs import as_attributes, as_input
+from scanshade.lanes import run_lanes
 from scanshade.raster.edges import snap
 from scanshade.raster.scanline import BAND, STEPPING, bin_triangles, list_kernel, rasterize
+from scanshade.raster.tasks import task_counter
 
 W, H = 37, 2 * BAND + 5   # more than one band, the last one short
 
@@ -36,16 +38,15 @@ def _lists(xs, ys, zs, iws, attrs, tris, ids, opaque, perspective, stepping="inc
     counts = np.zeros(H * W, np.int64)
     k = attrs.shape[1]
     none = np.zeros(0, np.float32), np.zeros(0, np.int32), np.zeros((0, k), np.float32)
-    counted = list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque,
-                         False, counts, *none)
+    run_lanes(list_bands, 2, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque,
+              False, counts, *none, task_counter())
     offsets = np.concatenate(([0], np.cumsum(counts)))
     depth, face, frag_attr = np.empty(offsets[-1], np.float32), np.empty(offsets[-1], np.int32), \
         np.empty((offsets[-1], k), np.float32)
     cursor = offsets[:-1].copy()
-    written = list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque,
-                         True, cursor, depth, face, frag_attr)
-    assert counted == written == offsets[-1]
-    np.testing.assert_array_equal(cursor, offsets[1:])
+    run_lanes(list_bands, 2, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque,
+              True, cursor, depth, face, frag_attr, task_counter())
+    np.testing.assert_array_equal(cursor, offsets[1:])   # the second pass found what the first counted
     return offsets, depth, face, frag_attr
 
 

@@ -134,7 +134,7 @@ def test_normals_that_cancel_fall_back_to_the_face_normal():
     out = np.full((1, 4, 3), np.nan, np.float32)
     call_lighting(shade_pixels, row_planes(attr), np.zeros((1, 4), np.int32), np.zeros(1, np.int64),
                   np.zeros(1, bool), face_normal, mat, lights, np.array([0.2, 0.2, 0.2]), general_features(),
-                  np.zeros(3, np.float32), out, 2)
+                  np.zeros(3, np.float32), out, np.zeros(1, np.int64))   # the lanes' task counter
     assert_finite_in_range(out, 0.0, 1.0)
     np.testing.assert_allclose(out[0, 0], out[0, 3])      # the zero normal took the face's (0, 0, 1)
     # 1e-45 renormalizes to +x, at right angles to the light: the ambient part alone, 0.2 * 0.2

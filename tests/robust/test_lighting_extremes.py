@@ -35,7 +35,8 @@ def kernel(normals, points, material, lights, global_ambient=GLOBAL, phong=False
     points = np.atleast_2d(np.asarray(points, float))
     out = np.full((len(normals), 3), np.nan)
     call_lighting(light_vertices, normals, points, pack_material(material), np.zeros((0, 3)),
-                  pack_lights(lights, np.eye(4), specular="blinn"), np.asarray(global_ambient, float), general_features(), out, 2)
+                  pack_lights(lights, np.eye(4), specular="blinn"), np.asarray(global_ambient, float), general_features(),
+                  out, np.zeros(1, np.int64))   # the lanes' task counter
     assert_finite_in_range(out, 0.0, 1.0)
     exact = (points.astype(np.float32) == points).all() and (normals.astype(np.float32) == normals).all()
     if exact:   # pixels carry float32 normals and positions: the same inputs only where those are exact
@@ -53,7 +54,7 @@ def pixel_kernel(normals, points, material, lights, global_ambient):
     call_lighting(shade_pixels, row_planes(attrs), np.zeros((1, n), np.int32), np.zeros(1, np.int64),
                   np.zeros(1, bool), normals[:1].copy(), pack_material(material)[None, :],
                   pack_lights(lights, np.eye(4), specular="blinn"), np.asarray(global_ambient, float), general_features(),
-                  np.zeros(3, np.float32), out, 2)
+                  np.zeros(3, np.float32), out, np.zeros(1, np.int64))   # the lanes' task counter
     assert_finite_in_range(out, 0.0, 1.0)
     return out[0]
 

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from lightref import VIEW, random_light, random_material, reference_color
+from scanshade.raster.tasks import task_counter
 from scanshade.scene.model import Light, Material
 from scanshade.shading import plan
-from scanshade.shading.variants import call_variant
 from scanshade.shading.lighting import VERTICES_PER_TASK, light_vertices, pack_lights, pack_material
+from scanshade.shading.variants import call_variant
 
 
 def kernel_colors(normals, points, mat, lights, view, global_ambient, local_viewer, phong_specular):
@@ -19,7 +20,7 @@ def kernel_colors(normals, points, mat, lights, view, global_ambient, local_view
     out = np.empty((len(normals), 3))
     rows = pack_lights(lights, view, specular="phong" if phong_specular else "blinn")
     call_variant(light_vertices, 6, normals, points, pack_material(mat), np.zeros((0, 3)), rows,
-                 np.array(global_ambient, float), features, out, 2)
+                 np.array(global_ambient, float), features, out, task_counter())
     return out
 
 

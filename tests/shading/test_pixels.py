@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lightref import VIEW, random_light, random_material, reference_color
+from scanshade.raster.tasks import task_counter
 from scanshade.scene.model import Material
 from scanshade.shading import plan
 from scanshade.shading.lighting import pack_lights, pack_material
@@ -71,7 +72,7 @@ def test_random_pixels_match_numpy_reference(local_viewer, phong_specular, color
         call_variant(shade_pixels, 8, row_planes(attrs), ids, face_material, back, face_normal,
                      np.vstack([pack_material(m) for m in mats]),
                      pack_lights(lights, VIEW, specular="phong" if phong_specular else "blinn"), np.array(ambient),
-                     features, BACKGROUND, out, 2)
+                     features, BACKGROUND, out, task_counter())
         want = expected(attrs, ids, face_normal, back, mats, lights, ambient, local_viewer, phong_specular)
         np.testing.assert_allclose(out[0], want, atol=1e-7, rtol=0)    # float32's rounding, 6e-8, and no more
         spread.append(out[0].std(axis=0).max())
@@ -92,8 +93,8 @@ SIMD_PROBE = textwrap.dedent("""
     lights = pack_lights([Light(position=(0.0, 0.0, 3.0, 1.0), space="eye")], np.eye(4), specular="blinn")
     args = (np.zeros((2, 6, 8), np.float32), np.zeros((2, 8), np.int32), np.zeros(1, np.int64), np.zeros(1, bool),
             np.zeros((1, 3)), pack_material(Material(specular=(1.0, 1.0, 1.0)))[None, :], lights, np.ones(3),
-            features, np.ones(3, np.float32), np.empty((2, 8, 3), np.float32), 2)
-    ir = _compiled(shade_pixels, 8, args).library.get_llvm_str()
+            features, np.ones(3, np.float32), np.empty((2, 8, 3), np.float32), np.zeros(1, np.int64))
+    ir = _compiled(shade_pixels, 10, (0, 1) + args).library.get_llvm_str()   # a lane: (lane, lanes) first
     print(ir.count("x double>"), ir.count("@llvm.sqrt.v"), len(re.findall(r"= fdiv [a-z ]*<", ir)), ir.count("@pow"),
           ir.count("llvm.pow"), len(re.findall(r"call [^\\n]*vecmath", ir)))
 """)

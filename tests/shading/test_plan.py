@@ -78,9 +78,11 @@ IR_PROBE = textwrap.dedent("""
     lights = pack_lights([Light(position=(1.0, 1.0, 1.0, 0.0))], np.eye(4), specular="blinn")
     for features in (0, plan.kernel_bits(plan.ALL_FEATURES)):    # the full variant the pipeline runs
         args = (np.ones((4, 3)), np.ones((4, 3)), pack_material(Material()), np.zeros((0, 3)), lights,
-                np.ones(3), features, np.empty((4, 3)), 2)
+                np.ones(3), features, np.empty((4, 3)), np.zeros(1, np.int64))
         call_variant(light_vertices, 6, *args)
-        sig = tuple(types.literal(a) if i == 6 else numba.typeof(a) for i, a in enumerate(args))
+        # a lane: (lane, lanes) first
+        sig = (types.int64, types.int64) + tuple(types.literal(a) if i == 6 else numba.typeof(a)
+                                                 for i, a in enumerate(args))
         ir = light_vertices.inspect_llvm(sig)
         print(features, ir.count("llvm.pow"), ir.count("llvm.sqrt"), ir.count(" fdiv "))
 """)

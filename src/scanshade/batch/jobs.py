@@ -15,9 +15,10 @@ the images even when no file is newer.
 Engines, picked by ``Batch.run``:
 
 - one job: this process (Numba's kernels already use every core);
-- N jobs: a process pool started with ``spawn``. Never ``fork``: Numba's
-  OpenMP threading layer aborts a forked child of a process that already
-  ran a parallel kernel. Each worker sets NUMBA_NUM_THREADS to
+- N jobs: a process pool started with ``spawn``. Never ``fork``: the
+  parent's lanes run on a pool of threads a forked child would inherit
+  broken (and Numba's OpenMP layer aborts a fork of a process that ran a
+  parallel loop). Each worker sets NUMBA_NUM_THREADS to
   max(1, cores // N) before Numba is imported, so the pool never runs
   more threads than cores;
 - a Dask distributed scheduler address: the same tasks on a cluster.

@@ -36,11 +36,13 @@ the few layers a scene has, quadratic in a pixel's layer count.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from scanshade.kernelargs import as_attributes, as_input
+from scanshade.lanes import lanes, run_lanes
 from scanshade.raster.multisample import ms_list_bands, pattern_reach, sample_pattern
 from scanshade.raster.scanline import bin_triangles, list_kernel
+from scanshade.raster.tasks import task_counter
 
 
 def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspective=True, stepping="incremental"):
@@ -55,8 +57,8 @@ def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspe
     list_bands, anchored = list_kernel(stepping)
 
     def list_pass(write, cursor, depth, face, frag_attr):
-        list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), anchored, band_start, band_tris,
-                   opaque_depth, write, cursor, depth, face, frag_attr)
+        run_lanes(list_bands, lanes(len(band_start) - 1), xs, ys, zs, iws, attrs, tris, ids, bool(perspective),
+                  anchored, band_start, band_tris, opaque_depth, write, cursor, depth, face, frag_attr, task_counter())
 
     offsets, (depth, face, frag_attr), pixel = _two_passes(height * width, attrs.shape[1], list_pass, masked=False)
     return offsets, depth, face, frag_attr, pixel
@@ -73,8 +75,9 @@ def collect_sample_fragments(xs, ys, zs, iws, attrs, tris, ids, sample_depth, *,
     band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
 
     def list_pass(write, cursor, depth, face, mask, frag_attr):
-        ms_list_bands(xs, ys, zs, iws, attrs, tris, ids, bool(perspective), stepping == "anchored", pattern,
-                      band_start, band_tris, sample_depth, width, write, cursor, depth, face, mask, frag_attr)
+        run_lanes(ms_list_bands, lanes(len(band_start) - 1), xs, ys, zs, iws, attrs, tris, ids, bool(perspective),
+                  stepping == "anchored", pattern, band_start, band_tris, sample_depth, width, write, cursor, depth,
+                  face, mask, frag_attr, task_counter())
 
     offsets, (depth, face, mask, frag_attr), pixel = _two_passes(height * width, attrs.shape[1], list_pass,
                                                                  masked=True)
@@ -134,16 +137,17 @@ def _over(k, color, alpha, r, g, b, covered):
             a + (1.0 - a) * covered)
 
 
-@njit(cache=True, parallel=True)
-def composite_lists(offsets, depth, color, alpha, longest, frame, cover):
+@njit(cache=True, nogil=True, error_model="numpy")
+def composite_lists(lane, lanes, offsets, depth, color, alpha, longest, frame, cover):
     """frame[y, x] = its fragments composited back to front over it: c = a c_front + (1 - a) c_behind;
-    cover[y, x] (unless cover is empty) likewise, a_out = a + (1 - a) a_behind.
+    cover[y, x] (unless cover is empty) likewise, a_out = a + (1 - a) a_behind. A lane's rows:
+    every lanes-th.
 
     longest: the most fragments any pixel has (the sort's scratch size).
     """
     height, width = frame.shape[0], frame.shape[1]
-    for y in prange(height):
-        order = np.empty(longest, np.int64)
+    order = np.empty(longest, np.int64)
+    for y in range(lane, height, lanes):
         for x in range(width):
             p = y * width + x
             start, n = offsets[p], offsets[p + 1] - offsets[p]
@@ -159,24 +163,25 @@ def composite_lists(offsets, depth, color, alpha, longest, frame, cover):
                 cover[y, x] = covered
 
 
-@njit(cache=True, parallel=True)
-def composite_samples(offsets, depth, mask, color, alpha, longest, opaque_start, sample_slot, opaque_color,
-                      background, frame, cover):
+@njit(cache=True, nogil=True, error_model="numpy")
+def composite_samples(lane, lanes, offsets, depth, mask, color, alpha, longest, opaque_start, sample_slot,
+                      opaque_color, background, frame, cover):
     """composite_lists per sample: each sample of a pixel with fragments is its opaque color (the
     opaque fragment it holds, sample_slot; else the background) with the fragments in front of it
     (mask) composited back to front, in the pixel's order; frame[y, x] is the samples' mean, cover
     (unless empty) the mean of their alphas (1 opaque, 0 background). A pixel without fragments
-    keeps what the opaque resolve gave it."""
+    keeps what the opaque resolve gave it. A lane's rows: every lanes-th."""
     height, width, n_samples = frame.shape[0], frame.shape[1], sample_slot.shape[1]
-    for y in prange(height):
-        order = np.empty(longest, np.int64)
+    order = np.empty(longest, np.int64)
+    total = np.zeros(4)
+    for y in range(lane, height, lanes):
         for x in range(width):
             p = y * width + x
             start, n = offsets[p], offsets[p + 1] - offsets[p]
             if n == 0:
                 continue
             _sorted(start, n, depth, color, alpha, order)
-            total = np.zeros(4)
+            total[:] = 0.0
             for s in range(n_samples):
                 slot = sample_slot[p, s]
                 if slot >= 0:
@@ -205,9 +210,9 @@ def composite(offsets, depth, color, alpha, frame, cover=None) -> None:
     """Composite the pixel lists (collect_fragments' offsets) over frame, in place; and over cover,
     the covered fraction of each pixel (window rows), unless None."""
     if len(depth):
-        composite_lists(offsets, depth, np.ascontiguousarray(color, dtype=np.float32),
-                        np.ascontiguousarray(alpha, dtype=np.float32), int(np.diff(offsets).max()), frame,
-                        _NO_COVER if cover is None else cover)
+        run_lanes(composite_lists, lanes(frame.shape[0]), offsets, depth,
+                  np.ascontiguousarray(color, dtype=np.float32), np.ascontiguousarray(alpha, dtype=np.float32),
+                  int(np.diff(offsets).max()), frame, _NO_COVER if cover is None else cover)
 
 
 def composite_multisampled(offsets, depth, mask, color, alpha, opaque, frame, cover=None) -> None:
@@ -215,7 +220,7 @@ def composite_multisampled(offsets, depth, mask, color, alpha, opaque, frame, co
     opaque = (pix_start, sample_slot, shaded colors, background) of the opaque pass's fragments."""
     if len(depth):
         start, slots, opaque_color, background = opaque
-        composite_samples(offsets, depth, mask, np.ascontiguousarray(color, dtype=np.float32),
-                          np.ascontiguousarray(alpha, dtype=np.float32), int(np.diff(offsets).max()), start, slots,
-                          np.ascontiguousarray(opaque_color, dtype=np.float32), background, frame,
-                          _NO_COVER if cover is None else cover)
+        run_lanes(composite_samples, lanes(frame.shape[0]), offsets, depth, mask,
+                  np.ascontiguousarray(color, dtype=np.float32), np.ascontiguousarray(alpha, dtype=np.float32),
+                  int(np.diff(offsets).max()), start, slots, np.ascontiguousarray(opaque_color, dtype=np.float32),
+                  background, frame, _NO_COVER if cover is None else cover)

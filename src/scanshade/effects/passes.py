@@ -55,7 +55,7 @@ from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
 from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY, kernel_bits
-from scanshade.raster.tasks import blocks
+from scanshade.lanes import blocks
 from scanshade.shading.terms import (FRAGMENT_BLOCK, VERTEX_BLOCK, combine_terms, light_vertex_terms,
                                     no_visibility, shade_fragments, term_layout)
 from scanshade.shading.variants import call_variant
@@ -291,7 +291,8 @@ def _shade(ctx, batch: _Batch, attrs, faces, pixels):
                      ctx.lighting.lights, ctx.lighting.ambient, ctx.shadow_slot, vis, texel, kernel_bits(ctx.features), color,
                      work=blocks(n, FRAGMENT_BLOCK))
     elif ctx.mode in LIT:
-        call_variant(combine_terms, 4, attrs, ctx.n_slots, vis, texel, kernel_bits(ctx.features), color)
+        call_variant(combine_terms, 4, attrs, ctx.n_slots, vis, texel, kernel_bits(ctx.features), color,
+                     work=blocks(len(attrs), FRAGMENT_BLOCK))
     else:
         lit = batch.face["color"][faces]
         if ctx.features & TEXTURE:

@@ -47,10 +47,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from scanshade.geometry import transform
 from scanshade.geometry.clip import clip_triangles
+from scanshade.lanes import LANE_BLOCK, blocks, lanes, run_lanes
 from scanshade.raster.edges import snap
 from scanshade.raster.scanline import rasterize
 from scanshade.shading.lighting import L_DIR, L_POS
@@ -322,25 +323,28 @@ def _visibility(depth, views, slot, px, py, pz, fnx, fny, fnz):
     return 1.0
 
 
-@njit(cache=True, parallel=True)
-def visibility_kernel(attrs, pos_col, faces, face_normal, depth, views, slots, out):
-    """out[k, j] = how much of shadow slot j's light reaches fragment k (0 shadowed .. 1 lit).
+@njit(cache=True, nogil=True, error_model="numpy")
+def visibility_kernel(lane, lanes, attrs, pos_col, faces, face_normal, depth, views, slots, out):
+    """out[k, j] = how much of shadow slot j's light reaches fragment k (0 shadowed .. 1 lit), for a
+    lane's every lanes-th block of LANE_BLOCK fragments.
 
     attrs[k, pos_col:pos_col + 3] is the fragment's eye-space position;
     the bias follows the angle of its face (face_normal[faces[k]]) to the light.
     """
-    for k in prange(attrs.shape[0]):
-        f = faces[k]
-        px, py, pz = float(attrs[k, pos_col]), float(attrs[k, pos_col + 1]), float(attrs[k, pos_col + 2])
-        for j in range(slots.shape[0]):
-            out[k, j] = _visibility(depth, views, slots[j], px, py, pz,
-                                    face_normal[f, 0], face_normal[f, 1], face_normal[f, 2])
+    n = attrs.shape[0]
+    for start in range(lane * LANE_BLOCK, n, lanes * LANE_BLOCK):
+        for k in range(start, min(start + LANE_BLOCK, n)):
+            f = faces[k]
+            px, py, pz = float(attrs[k, pos_col]), float(attrs[k, pos_col + 1]), float(attrs[k, pos_col + 2])
+            for j in range(slots.shape[0]):
+                out[k, j] = _visibility(depth, views, slots[j], px, py, pz,
+                                        face_normal[f, 0], face_normal[f, 1], face_normal[f, 2])
 
 
 def visibility(attrs, pos_col, faces, face_normal, maps: ShadowMaps) -> np.ndarray:
     """(N, n_slots) float32: the visibility of every shadow-casting light at N fragments."""
     out = np.ones((len(attrs), max(maps.n_slots, 1)), np.float32)
     if len(attrs) and maps.n_slots:
-        visibility_kernel(attrs, int(pos_col), faces, np.ascontiguousarray(face_normal, dtype=np.float64),
-                          maps.depth, maps.views, maps.slots, out)
+        run_lanes(visibility_kernel, lanes(blocks(len(attrs), LANE_BLOCK)), attrs, int(pos_col), faces,
+                  np.ascontiguousarray(face_normal, dtype=np.float64), maps.depth, maps.views, maps.slots, out)
     return out

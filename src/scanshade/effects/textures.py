@@ -34,9 +34,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from scanshade.assets import Texture
+from scanshade.lanes import LANE_BLOCK, blocks, lanes, run_lanes
 
 FILTERS = {"nearest": 0, "bilinear": 1, "trilinear": 2}
 NO_TEXTURE = -1
@@ -160,49 +161,60 @@ def _level_of_detail(plane, x, y, width, height, u, v, tex_w, tex_h):
     return 0.5 * math.log2(rho2)
 
 
-@njit(cache=True, parallel=True)
-def sample_fragments(attrs, uv_col, faces, pixels, width, height, face_texture, face_filter, planes,
+@njit(cache=True, nogil=True, error_model="numpy")
+def sample_fragments(lane, lanes, attrs, uv_col, faces, pixels, width, height, face_texture, face_filter, planes,
                      texels, levels, n_levels, out):
-    """out[k] = the RGBA texel of fragment k, or (1, 1, 1, 1) where its face has no texture.
+    """out[k] = the RGBA texel of fragment k, or (1, 1, 1, 1) where its face has no texture: a lane's
+    fragments, every lanes-th block of LANE_BLOCK (_texel).
 
     attrs[k, uv_col:uv_col + 2] is the fragment's (u, v); pixels[k] its
     pixel, y * width + x in window rows; faces[k] its face.
     """
-    for k in prange(attrs.shape[0]):
-        f = faces[k]
-        t = face_texture[f]
-        if t < 0:
-            for c in range(4):
-                out[k, c] = 1.0
-            continue
-        u, v = float(attrs[k, uv_col]), float(attrs[k, uv_col + 1])
-        w0, h0 = levels[t, 0, 1], levels[t, 0, 2]
-        mode = face_filter[f]
-        if mode == 0:
-            _nearest(texels, levels[t, 0, 0], w0, h0, u, v, out[k])
-            continue
+    n = attrs.shape[0]
+    for start in range(lane * LANE_BLOCK, n, lanes * LANE_BLOCK):
+        for k in range(start, min(start + LANE_BLOCK, n)):
+            _texel(k, attrs, uv_col, faces, pixels, width, height, face_texture, face_filter, planes, texels,
+                   levels, n_levels, out)
+
+
+@njit(cache=True, inline="always")
+def _texel(k, attrs, uv_col, faces, pixels, width, height, face_texture, face_filter, planes, texels, levels,
+           n_levels, out):
+    """Fragment k's texel into out[k]."""
+    f = faces[k]
+    t = face_texture[f]
+    if t < 0:
         for c in range(4):
-            out[k, c] = 0.0
-        lod = 0.0
-        if mode == 2:
-            x, y = pixels[k] % width, pixels[k] // width
-            lod = min(_level_of_detail(planes[f], x, y, width, height, u, v, w0, h0), n_levels[t] - 1.0)
-        if lod <= 0.0:   # magnification, or GL_LINEAR: the image itself
-            _bilinear(texels, levels[t, 0, 0], w0, h0, u, v, 1.0, out[k])
-            continue
-        d0 = int(math.floor(lod))
-        d1 = min(d0 + 1, n_levels[t] - 1)
-        frac = lod - d0
-        _bilinear(texels, levels[t, d0, 0], levels[t, d0, 1], levels[t, d0, 2], u, v, 1.0 - frac, out[k])
-        if frac > 0.0:
-            _bilinear(texels, levels[t, d1, 0], levels[t, d1, 1], levels[t, d1, 2], u, v, frac, out[k])
+            out[k, c] = 1.0
+        return
+    u, v = float(attrs[k, uv_col]), float(attrs[k, uv_col + 1])
+    w0, h0 = levels[t, 0, 1], levels[t, 0, 2]
+    mode = face_filter[f]
+    if mode == 0:
+        _nearest(texels, levels[t, 0, 0], w0, h0, u, v, out[k])
+        return
+    for c in range(4):
+        out[k, c] = 0.0
+    lod = 0.0
+    if mode == 2:
+        x, y = pixels[k] % width, pixels[k] // width
+        lod = min(_level_of_detail(planes[f], x, y, width, height, u, v, w0, h0), n_levels[t] - 1.0)
+    if lod <= 0.0:   # magnification, or GL_LINEAR: the image itself
+        _bilinear(texels, levels[t, 0, 0], w0, h0, u, v, 1.0, out[k])
+        return
+    d0 = int(math.floor(lod))
+    d1 = min(d0 + 1, n_levels[t] - 1)
+    frac = lod - d0
+    _bilinear(texels, levels[t, d0, 0], levels[t, d0, 1], levels[t, d0, 2], u, v, 1.0 - frac, out[k])
+    if frac > 0.0:
+        _bilinear(texels, levels[t, d1, 0], levels[t, d1, 1], levels[t, d1, 2], u, v, frac, out[k])
 
 
 def sample(attrs, uv_col, faces, pixels, width, height, face_texture, face_filter, planes, textures: TextureSet):
     """(N, 4) float32 texels of N fragments (see sample_fragments)."""
     out = np.empty((len(attrs), 4), np.float32)
     if len(attrs):
-        sample_fragments(attrs, int(uv_col), faces, pixels, int(width), int(height),
-                         face_texture, face_filter, planes, textures.texels, textures.levels,
-                         textures.n_levels, out)
+        run_lanes(sample_fragments, lanes(blocks(len(attrs), LANE_BLOCK)), attrs, int(uv_col), faces, pixels,
+                  int(width), int(height), face_texture, face_filter, planes, textures.texels, textures.levels,
+                  textures.n_levels, out)
     return out

@@ -28,9 +28,10 @@ decided in.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from scanshade.kernelargs import as_attributes, as_input
+from scanshade.lanes import LANE_BLOCK, blocks, lanes, run_lanes
 
 GUARD_PX = 2.0 ** 19          # window coordinates stay within this many pixels of the center
 _MAX_POLY = 12                # a triangle cut by 6 planes has at most 9 vertices
@@ -139,22 +140,26 @@ def _classify(planes, pos, tris, t):
     return 2
 
 
-@njit(cache=True, parallel=True)
-def _count(planes, pos, attr, tris, kind, n_tris, n_new):
+@njit(cache=True, nogil=True, error_model="numpy")
+def _count(lane, lanes, planes, pos, attr, tris, kind, n_tris, n_new):
+    """Each of a lane's triangles (every lanes-th block of LANE_BLOCK) classified: its kind, the
+    triangles its clipped polygon makes, and the new vertices it needs."""
     k_attr = attr.shape[1]
-    for t in prange(tris.shape[0]):
-        kind[t] = _classify(planes, pos, tris, t)
-        if kind[t] == 1:
-            n_tris[t] = 1
-        elif kind[t] == 2:
-            bufs = _scratch(k_attr)
-            n, src, _, _ = _clip_one(planes, pos, attr, tris[t], *bufs)
-            n_tris[t] = max(n - 2, 0)
-            new = 0
-            for i in range(n):
-                if src[i] < 0:
-                    new += 1
-            n_new[t] = new
+    bufs = _scratch(k_attr)
+    n = tris.shape[0]
+    for start in range(lane * LANE_BLOCK, n, lanes * LANE_BLOCK):
+        for t in range(start, min(start + LANE_BLOCK, n)):
+            kind[t] = _classify(planes, pos, tris, t)
+            if kind[t] == 1:
+                n_tris[t] = 1
+            elif kind[t] == 2:
+                count, src, _, _ = _clip_one(planes, pos, attr, tris[t], *bufs)
+                n_tris[t] = max(count - 2, 0)
+                new = 0
+                for i in range(count):
+                    if src[i] < 0:
+                        new += 1
+                n_new[t] = new
 
 
 @njit(cache=True)
@@ -163,43 +168,53 @@ def _scratch(k_attr):
             np.empty(_MAX_POLY, np.int64), np.empty((_MAX_POLY, 4)), np.empty((_MAX_POLY, k_attr)))
 
 
-@njit(cache=True, parallel=True)
-def _write(planes, pos, attr, tris, kind, tri_start, new_start, n_vertices,
+@njit(cache=True, nogil=True, error_model="numpy")
+def _write(lane, lanes, planes, pos, attr, tris, kind, tri_start, new_start, n_vertices,
            out_tris, out_src, new_pos, new_attr):
+    """A lane's triangles written at their places: whole, or as the fan of their clipped polygon."""
     k_attr = attr.shape[1]
-    for t in prange(tris.shape[0]):
-        o = tri_start[t]
-        if kind[t] == 1:
-            out_tris[o, :] = tris[t, :]
-            out_src[o] = t
-        elif kind[t] == 2:
-            bufs = _scratch(k_attr)
-            n, src, ppos, pattr = _clip_one(planes, pos, attr, tris[t], *bufs)
-            index = np.empty(_MAX_POLY, np.int64)
-            nv = new_start[t]
-            for i in range(n):
-                if src[i] >= 0:
-                    index[i] = src[i]
-                else:
-                    new_pos[nv, :] = ppos[i, :]
-                    new_attr[nv, :] = pattr[i, :]
-                    index[i] = n_vertices + nv
-                    nv += 1
-            for i in range(n - 2):          # a fan from the first vertex
-                out_tris[o + i, 0] = index[0]
-                out_tris[o + i, 1] = index[i + 1]
-                out_tris[o + i, 2] = index[i + 2]
-                out_src[o + i] = t
+    bufs = _scratch(k_attr)
+    index = np.empty(_MAX_POLY, np.int64)
+    n = tris.shape[0]
+    for start in range(lane * LANE_BLOCK, n, lanes * LANE_BLOCK):
+        for t in range(start, min(start + LANE_BLOCK, n)):
+            o = tri_start[t]
+            if kind[t] == 1:
+                out_tris[o, :] = tris[t, :]
+                out_src[o] = t
+            elif kind[t] == 2:
+                count, src, ppos, pattr = _clip_one(planes, pos, attr, tris[t], *bufs)
+                nv = new_start[t]
+                for i in range(count):
+                    if src[i] >= 0:
+                        index[i] = src[i]
+                    else:
+                        new_pos[nv, :] = ppos[i, :]
+                        new_attr[nv, :] = pattr[i, :]
+                        index[i] = n_vertices + nv
+                        nv += 1
+                for i in range(count - 2):          # a fan from the first vertex
+                    out_tris[o + i, 0] = index[0]
+                    out_tris[o + i, 1] = index[i + 1]
+                    out_tris[o + i, 2] = index[i + 2]
+                    out_src[o + i] = t
 
 
-@njit(cache=True, parallel=True)
-def _count_outside(planes, pos):
-    """How many vertices lie outside some plane (or are no point)."""
-    outside = 0
-    for v in prange(pos.shape[0]):
-        if _outcodes(planes, pos, v) != 0:
-            outside += 1
-    return outside
+@njit(cache=True, nogil=True, error_model="numpy")
+def _count_outside(lane, lanes, planes, pos, outside):
+    """outside[lane] = how many of the lane's vertices lie outside some plane (or are no point)."""
+    n = pos.shape[0]
+    for start in range(lane * LANE_BLOCK, n, lanes * LANE_BLOCK):
+        for v in range(start, min(start + LANE_BLOCK, n)):
+            if _outcodes(planes, pos, v) != 0:
+                outside[lane] += 1
+
+
+def _any_outside(planes, pos) -> bool:
+    n_lanes = lanes(blocks(len(pos), LANE_BLOCK))
+    outside = np.zeros(n_lanes, np.int64)
+    run_lanes(_count_outside, n_lanes, planes, pos, outside)
+    return bool(outside.any())
 
 
 def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: int, height: int):
@@ -216,20 +231,21 @@ def clip_triangles(pos: np.ndarray, attr: np.ndarray, tris: np.ndarray, width: i
     attr = as_attributes(attr, len(pos))
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     n = tris.shape[0]
-    if _count_outside(planes, pos) == 0:   # all in view, the usual case: every triangle kept whole
+    if not _any_outside(planes, pos):   # all in view, the usual case: every triangle kept whole
         return pos, attr, tris, np.arange(n)
     kind = np.zeros(n, np.int64)
     n_tris = np.zeros(n, np.int64)
     n_new = np.zeros(n, np.int64)
-    _count(planes, pos, attr, tris, kind, n_tris, n_new)
+    n_lanes = lanes(blocks(n, LANE_BLOCK))
+    run_lanes(_count, n_lanes, planes, pos, attr, tris, kind, n_tris, n_new)
     tri_start = np.concatenate(([0], np.cumsum(n_tris)))
     new_start = np.concatenate(([0], np.cumsum(n_new)))
     out_tris = np.empty((tri_start[-1], 3), np.int64)
     out_src = np.empty(tri_start[-1], np.int64)
     new_pos = np.empty((new_start[-1], 4))
     new_attr = np.empty((new_start[-1], attr.shape[1]))
-    _write(planes, pos, attr, tris, kind, tri_start, new_start, pos.shape[0],
-           out_tris, out_src, new_pos, new_attr)
+    run_lanes(_write, n_lanes, planes, pos, attr, tris, kind, tri_start, new_start, pos.shape[0],
+              out_tris, out_src, new_pos, new_attr)
     if not len(new_pos):
         return pos, attr, out_tris, out_src
     return np.vstack((pos, new_pos)), np.vstack((attr, new_attr)), out_tris, out_src

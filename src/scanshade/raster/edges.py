@@ -32,7 +32,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
+
+from scanshade.lanes import LANE_BLOCK
 
 SUBPIXEL_BITS = 8
 SUBPIXEL = 1 << SUBPIXEL_BITS      # 256: the snapping grid, 1/256 px
@@ -44,26 +46,29 @@ def snap(window_xy: np.ndarray) -> np.ndarray:
     return np.floor(window_xy * SUBPIXEL + 0.5).astype(np.int64)
 
 
-@njit(cache=True, parallel=True)
-def window_coords(pos, width, height, xs, ys, zs, iws):
-    """Clip coordinates (V, 4) -> snapped window x, y, window depth z and 1/w, per vertex.
+@njit(cache=True, nogil=True, error_model="numpy")
+def window_coords(lane, lanes, pos, width, height, xs, ys, zs, iws):
+    """Clip coordinates (V, 4) -> snapped window x, y, window depth z and 1/w, per vertex: a lane's
+    blocks (scanshade/lanes.py).
 
     The arithmetic of `snap` on the viewport transform, per vertex. A
     vertex no clipped triangle uses may have w <= 0 or lie far outside
     the guard band: it gets zeros, never an overflowing conversion.
     """
     limit = 2.0 ** 40
-    for v in prange(pos.shape[0]):
-        w = pos[v, 3]
-        x = (pos[v, 0] / w + 1.0) * (width / 2.0)
-        y = (pos[v, 1] / w + 1.0) * (height / 2.0)
-        if w > 0.0 and abs(x) < limit and abs(y) < limit:
-            xs[v] = np.int64(math.floor(x * SUBPIXEL + 0.5))
-            ys[v] = np.int64(math.floor(y * SUBPIXEL + 0.5))
-            zs[v] = (pos[v, 2] / w + 1.0) * 0.5
-            iws[v] = 1.0 / w
-        else:
-            xs[v], ys[v], zs[v], iws[v] = 0, 0, 0.0, 0.0
+    n = pos.shape[0]
+    for start in range(lane * LANE_BLOCK, n, lanes * LANE_BLOCK):
+        for v in range(start, min(start + LANE_BLOCK, n)):
+            w = pos[v, 3]
+            x = (pos[v, 0] / w + 1.0) * (width / 2.0)
+            y = (pos[v, 1] / w + 1.0) * (height / 2.0)
+            if w > 0.0 and abs(x) < limit and abs(y) < limit:
+                xs[v] = np.int64(math.floor(x * SUBPIXEL + 0.5))
+                ys[v] = np.int64(math.floor(y * SUBPIXEL + 0.5))
+                zs[v] = (pos[v, 2] / w + 1.0) * 0.5
+                iws[v] = 1.0 / w
+            else:
+                xs[v], ys[v], zs[v], iws[v] = 0, 0, 0.0, 0.0
 
 
 @njit(cache=True, inline="always")

@@ -12,7 +12,9 @@ from __future__ import annotations
 import threading
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
+
+from scanshade.lanes import lanes, run_lanes
 
 _local = threading.local()
 
@@ -38,19 +40,24 @@ def color_target(height: int, width: int, out=None, channels: int = 3) -> np.nda
     return out
 
 
-@njit(cache=True, parallel=True)
-def fill_color(out, rgb):
+def fill_color(out, rgb) -> None:
     """Every pixel of out set to rgb (a clear, glClear's color part)."""
+    run_lanes(_fill_rows, lanes(out.shape[0]), out, rgb)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fill_rows(lane, lanes, out, rgb):
+    """A lane's rows of fill_color: every lanes-th row."""
     block = pixel_block(rgb, out.dtype)
     flat = out.reshape(out.size)
     row = out.shape[1] * 3
-    for y in prange(out.shape[0]):
+    for y in range(lane, out.shape[0], lanes):
         fill_values(flat, y * row, (y + 1) * row, block)
 
 
-# A plain function, called once per kernel call ahead of its parallel loop. Not inline="always":
-# inlined ahead of raster_bands' prange (Numba 0.68), a helper with a loop silently broke the kernel
-# (no fragment was drawn; tests/raster/test_buffers.py caught it).
+# A plain function, called once per kernel call. Not inline="always": inlined ahead of a parallel
+# loop (the rasterizer's, Numba 0.68), a helper with a loop silently broke the kernel (no fragment
+# was drawn; tests/raster/test_buffers.py caught it).
 @njit(cache=True)
 def pixel_block(value, dtype):
     """One pixel's channels `value`, eight times over: what fill_values copies."""
@@ -88,11 +95,16 @@ def fill_values(flat, begin, end, block):
         i += k
 
 
-@njit(cache=True, parallel=True)
-def flip_rows(src, out):
+def flip_rows(src, out) -> None:
     """out = src upside down: window rows (y up) to image rows (row 0 at the top)."""
+    run_lanes(_flip_rows, lanes(src.shape[0]), src, out)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _flip_rows(lane, lanes, src, out):
+    """A lane's rows of flip_rows: every lanes-th row."""
     height = src.shape[0]
-    for y in prange(height):
+    for y in range(lane, height, lanes):
         for x in range(src.shape[1]):
             for c in range(src.shape[2]):
                 out[height - 1 - y, x, c] = src[y, x, c]

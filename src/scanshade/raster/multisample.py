@@ -73,15 +73,16 @@ the rest of the row is the background, written straight to the frame.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from scanshade.kernelargs import as_attributes, as_input
+from scanshade.lanes import lanes, run_lanes
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_step, sample_edge_start, sample_first_row, sort_by_y
 from scanshade.raster.framebuffer import scratch
 from scanshade.raster.scanline import (BAND, POLYGON_OFFSET_UNITS, _anchor, _load_channels, _plane, _scratch,
                                       bin_triangles)
 from scanshade.raster.spans import A, BLOCK, IW, Z
-from scanshade.raster.tasks import lanes, reserve, take, task_counter
+from scanshade.raster.tasks import reserve, take, task_counter
 
 
 def _d3d(offsets):
@@ -329,23 +330,23 @@ def _list_band_ms(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, no_offsets, p
     return found
 
 
-@njit(cache=True, parallel=True)
-def ms_list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start, band_tris,
-                  sample_depth, width, write, cursor, frag_depth, frag_face, frag_mask, frag_attr):
+@njit(cache=True, nogil=True, error_model="numpy")
+def ms_list_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start,
+                  band_tris, sample_depth, width, write, cursor, frag_depth, frag_face, frag_mask, frag_attr, bands):
     """The fragments in front of the opaque samples (sample_depth, (pixels, S), window rows), one
     per pixel and primitive with the mask of its samples in front: counted into cursor (write
-    False) or recorded at cursor (write True), advancing it. Bands in parallel, as bin_triangles
-    binned them: a band's pixels are written by one thread, in submission order."""
+    False) or recorded at cursor (write True), advancing it. A lane's bands, taken from the counter
+    `bands`: a band's pixels are written by one lane, in submission order."""
     height = cursor.shape[0] // width
-    found = np.zeros(band_start.shape[0] - 1, np.int64)
     no_offsets = np.zeros(0)
-    for b in prange(band_start.shape[0] - 1):
-        touched = np.empty((BAND, 2), np.int64)   # the walk's record of spans, not read here
-        target = (touched, sample_depth, write, cursor, frag_depth, frag_face, frag_mask, frag_attr, width)
-        found[b] = _list_band_ms(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height),
-                                 xs, ys, zs, iws, attrs, tris, ids, no_offsets, perspective, anchored, pattern,
-                                 _scratch(attrs.shape[1] + A), _ms_scratch(pattern.shape[0]), target)
-    return found.sum()
+    touched = np.empty((BAND, 2), np.int64)   # the walk's record of spans, not read here
+    target = (touched, sample_depth, write, cursor, frag_depth, frag_face, frag_mask, frag_attr, width)
+    scratch, ms = _scratch(attrs.shape[1] + A), _ms_scratch(pattern.shape[0])
+    b = take(bands)
+    while b < band_start.shape[0] - 1:
+        _list_band_ms(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height), xs, ys, zs,
+                      iws, attrs, tris, ids, no_offsets, perspective, anchored, pattern, scratch, ms, target)
+        b = take(bands)
 
 
 @njit(cache=True, inline="always")
@@ -400,31 +401,28 @@ def _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover):
                 cover[r, x] = n / n_samples
 
 
-@njit(cache=True, parallel=True)
-def ms_bands(xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, flip, anchored, pattern, band_start, band_tris,
-             background, color, cover, n_lanes):
-    """Every band in parallel on n_lanes lanes: its samples drawn into band-local buffers, then
-    resolved into color (and the coverage into cover, unless it is empty). Returns the samples written."""
+@njit(cache=True, nogil=True, error_model="numpy")
+def ms_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, offsets, perspective, flip, anchored, pattern,
+             band_start, band_tris, background, color, cover, bands, written):
+    """A lane (scanshade/lanes.py) of the frame: bands taken from the counter `bands`, each one's
+    samples drawn into the lane's band-local buffers, then resolved into color (and the coverage
+    into cover, unless it is empty); written[band] = the samples it wrote."""
     height, width, n_samples = color.shape[0], color.shape[1], pattern.shape[0]
-    written = np.zeros(band_start.shape[0] - 1, np.int64)
-    bands = task_counter()
-    for _ in prange(n_lanes):
-        scratch = _scratch(attrs.shape[1] + A)
-        ms = _ms_scratch(n_samples)
-        sdepth = np.empty((BAND, width, n_samples), np.float32)
-        sid = np.empty((BAND, width, n_samples), np.int32)
-        scolor = np.empty((BAND, width, n_samples, color.shape[2]), np.float32)
-        touched = _fresh_touched(width)
+    scratch = _scratch(attrs.shape[1] + A)
+    ms = _ms_scratch(n_samples)
+    sdepth = np.empty((BAND, width, n_samples), np.float32)
+    sid = np.empty((BAND, width, n_samples), np.int32)
+    scolor = np.empty((BAND, width, n_samples, color.shape[2]), np.float32)
+    touched = _fresh_touched(width)
+    b = take(bands)
+    while b < written.shape[0]:
+        y0, y1 = b * BAND, min((b + 1) * BAND, height)
+        _clear_samples(background, sdepth, sid, scolor, touched)
+        written[b] = _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris,
+                                   ids, offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid, scolor,
+                                   touched)
+        _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover)
         b = take(bands)
-        while b < written.shape[0]:
-            y0, y1 = b * BAND, min((b + 1) * BAND, height)
-            _clear_samples(background, sdepth, sid, scolor, touched)
-            written[b] = _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs,
-                                       tris, ids, offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid,
-                                       scolor, touched)
-            _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover)
-            b = take(bands)
-    return written.sum()
 
 
 @njit(cache=True, inline="always")
@@ -499,52 +497,54 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, 
     return total
 
 
-@njit(cache=True, parallel=True)
-def ms_fragment_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start, band_tris,
-                      width, counter, f_attr, f_face, f_weight, pix_start, pix_count, sample_depth, sample_slot,
-                      n_lanes):
+@njit(cache=True, nogil=True, error_model="numpy")
+def ms_fragment_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start,
+                      band_tris, width, counter, f_attr, f_face, f_weight, pix_start, pix_count, sample_depth,
+                      sample_slot, bands, found):
     """ms_bands for fragments shaded after rasterizing (Phong): each band's samples drawn as there,
     then listed as one fragment per pixel and primitive (_band_fragments); pixels p = y width + x
-    in window rows. Returns how many fragments the frame has."""
+    in window rows. found[band] = the fragments the band has."""
     n_samples, k_attr = pattern.shape[0], attrs.shape[1]
     height = pix_count.shape[0] // width
-    found = np.zeros(band_start.shape[0] - 1, np.int64)
-    bands = task_counter()
-    for _ in prange(n_lanes):
-        scratch = _scratch(k_attr + A)
-        ms = _ms_scratch(n_samples)
-        slot = np.empty(n_samples, np.int64)
-        nothing = np.zeros(k_attr, np.float32)
-        no_offsets = np.zeros(0)
-        sdepth = np.empty((BAND, width, n_samples), np.float32)
-        sid = np.empty((BAND, width, n_samples), np.int32)
-        sattr = np.empty((BAND, width, n_samples, k_attr), np.float32)
-        touched = _fresh_touched(width)
+    scratch = _scratch(k_attr + A)
+    ms = _ms_scratch(n_samples)
+    slot = np.empty(n_samples, np.int64)
+    nothing = np.zeros(k_attr, np.float32)
+    no_offsets = np.zeros(0)
+    sdepth = np.empty((BAND, width, n_samples), np.float32)
+    sid = np.empty((BAND, width, n_samples), np.int32)
+    sattr = np.empty((BAND, width, n_samples, k_attr), np.float32)
+    touched = _fresh_touched(width)
+    b = take(bands)
+    while b < found.shape[0]:
+        y0, y1 = b * BAND, min((b + 1) * BAND, height)
+        _clear_samples(nothing, sdepth, sid, sattr, touched)
+        _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
+                      no_offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr, touched)
+        found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight,
+                                   pix_start, pix_count, sample_depth, sample_slot)
         b = take(bands)
-        while b < found.shape[0]:
-            y0, y1 = b * BAND, min((b + 1) * BAND, height)
-            _clear_samples(nothing, sdepth, sid, sattr, touched)
-            _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
-                          no_offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr, touched)
-            found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight,
-                                       pix_start, pix_count, sample_depth, sample_slot)
-            b = take(bands)
-    return found.sum()
 
 
-@njit(cache=True, parallel=True)
-def resolve_fragments(pix_start, pix_count, f_weight, f_color, n_samples, background, flip, color, cover):
+def resolve_fragments(pix_start, pix_count, f_weight, f_color, n_samples, background, flip, color, cover) -> None:
     """color[y, x] = the mean of the pixel's samples: each fragment's color times its samples, the
     background for the samples none covers, summed in the pixel's order; cover (unless empty) the
     fraction covered. Rows are image rows with flip, else window rows."""
+    run_lanes(_resolve_rows, lanes(color.shape[0]), pix_start, pix_count, f_weight, f_color, n_samples, background,
+              flip, color, cover)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _resolve_rows(lane, lanes, pix_start, pix_count, f_weight, f_color, n_samples, background, flip, color, cover):
+    """A lane's rows of resolve_fragments: every lanes-th row."""
     height, width = color.shape[0], color.shape[1]
-    turn = 1 if flip else 0   # a branch on the loop's index would type it float in the parallel loop
-    for y in prange(height):
-        r = y + turn * (height - 1 - 2 * y)
+    total = np.zeros(3)
+    for y in range(lane, height, lanes):
+        r = height - 1 - y if flip else y
         for x in range(width):
             p = y * width + x
             covered = 0
-            total = np.zeros(3)
+            total[:] = 0.0
             for k in range(pix_start[p], pix_start[p] + pix_count[p]):
                 covered += f_weight[k]
                 for c in range(3):
@@ -594,8 +594,10 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
         counter = np.zeros(1, np.int64)
         f_attr = scratch("ms_attr", (rows, attrs.shape[1], width), np.float32)
         f_face, f_weight = scratch("ms_face", (rows * width,), np.int32), scratch("ms_weight", (rows * width,), np.int32)
-        n = int(ms_fragment_bands(*args, counter, f_attr, f_face, f_weight, pix_start, pix_count, *samples_into,
-                                  lanes(len(band_start) - 1)))
+        found = np.zeros(len(band_start) - 1, np.int64)
+        run_lanes(ms_fragment_bands, lanes(len(found)), *args, counter, f_attr, f_face, f_weight, pix_start, pix_count,
+                  *samples_into, task_counter(), found)
+        n = int(found.sum())
         if n <= rows * width:
             f_face[n:] = -1   # the rows' tail: no fragment
             return f_attr, f_face, f_weight, pix_start, pix_count, n
@@ -631,9 +633,9 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
     band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
     cover = np.zeros((0, 0), np.float32) if cover is None else cover
     offsets = as_input(np.zeros(0) if offsets is None else offsets, np.float64)   # one signature either way
-    written = ms_bands(xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), colors, tris,
-                       as_input(ids, np.int32), offsets, bool(perspective), bool(image_rows), stepping == "anchored",
-                       pattern,
-                       band_start, band_tris, np.asarray(background, np.float32).reshape(-1), color, cover,
-                       lanes(len(band_start) - 1))
-    return int(written)
+    written = np.zeros(len(band_start) - 1, np.int64)
+    run_lanes(ms_bands, lanes(len(written)), xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), colors, tris,
+              as_input(ids, np.int32), offsets, bool(perspective), bool(image_rows), stepping == "anchored", pattern,
+              band_start, band_tris, np.asarray(background, np.float32).reshape(-1), color, cover, task_counter(),
+              written)
+    return int(written.sum())

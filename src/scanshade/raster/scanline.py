@@ -74,7 +74,7 @@ wins against itself).
 One walk: the rows, spans and anchors above are found by one walk
 (_walk) for every use of it, and what is done with a span's pixels is a
 span writer (raster/spans.py) that the walk takes as an argument, compiled
-into each band kernel: raster_bands draws with the depth-tested writer,
+into each band kernel: raster_lane draws with the depth-tested writer,
 list_bands lists transparent fragments with the list writer. The walk
 decides where the values are anchored and hands the writer the row's
 values at the span's first pixel, so a fragment of a list has the bits
@@ -93,9 +93,11 @@ _list_band), into which the walk, every helper and the span writer are
 inlined. A call that passes an array counts references to it atomically,
 and with two threads drawing into one frame that count would be
 contended for at every triangle and span: once a band it costs nothing.
-Kept out of the parallel loop, the walk is compiled by Numba's plain
-pipeline; inlined into it, Numba's parallel passes went over the whole
-walk, and raster_bands took twice as long to compile (36 against 20 CPU s).
+A lane (raster_lane, run on every thread at once: scanshade/lanes.py) is
+serial code that takes bands from a shared counter: as the body of a
+`parallel=True` loop of lanes the same code took 17 s to compile, as a
+lane 10 s; and inlined into such a loop's body, Numba's parallel passes
+went over the whole walk and doubled that again.
 A triangle's channels and gradients are set up at its first pixel, not
 when its rows are found: most triangles of a dense mesh cover no pixel
 center at all, and their walk is only the exact integer edge steps.
@@ -104,18 +106,19 @@ center at all, and their walk is only the exact integer edge steps.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from scanshade.kernelargs import as_attributes, as_input
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 from scanshade.raster.framebuffer import fill_values, pixel_block
 from scanshade.raster.spans import (A, BLOCK, IW, Z, depth_span, depth_span_f32, list_span, list_span_f32,
                                     settle_f32, settle_f64)
-from scanshade.raster.tasks import lanes, take, task_counter
+from scanshade.lanes import lanes, run_lanes
+from scanshade.raster.tasks import take, task_counter
 
 BAND = 16
 POLYGON_OFFSET_UNITS = 2.0 ** -24   # glPolygonOffset's unit r: the smallest step of a 24-bit depth
-_BIN_CHUNK = 4096   # triangles binned per parallel task: a fixed size, so the lists never depend on threads
+_BIN_CHUNK = 4096   # triangles binned per lane's task: a fixed size, so the lists never depend on threads
 
 
 @njit(cache=True, inline="always")
@@ -129,41 +132,43 @@ def _band_range(ys, tris, t, height, below, above):
     return r0 // BAND, (r1 - 1) // BAND + 1
 
 
-@njit(cache=True, parallel=True)
 def bin_triangles(ys, tris, height, below, above):
     """Triangles per band, as CSR (band_start, band_tris), in submission order. below and above
     widen each triangle's rows (raster/multisample.py: its samples lie off the centers).
 
-    Chunks of _BIN_CHUNK triangles count and then write their entries in
-    parallel; a chunk's entries for a band go after those of every earlier
-    chunk, so each band's list is in submission order for any thread count.
+    Chunks of _BIN_CHUNK triangles count and then write their entries on
+    lanes (_bin_lane); a chunk's entries for a band go after those of every
+    earlier chunk, so each band's list is in submission order for any
+    thread count.
     """
     n_bands = (height + BAND - 1) // BAND
-    n_tris = tris.shape[0]
-    n_chunks = (n_tris + _BIN_CHUNK - 1) // _BIN_CHUNK
-    counts = np.zeros((n_chunks, n_bands), np.int64)
-    for c in prange(n_chunks):
-        for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
-            b0, b1 = _band_range(ys, tris, t, height, below, above)
-            for b in range(b0, b1):
-                counts[c, b] += 1
+    n_chunks = -(-len(tris) // _BIN_CHUNK)
+    cursor = np.zeros((n_chunks, n_bands), np.int64)
+    ys, tris = as_input(ys, np.int64), as_input(tris, np.int64)
+    none = np.zeros(0, np.int64)
+    run_lanes(_bin_lane, lanes(n_chunks), ys, tris, height, below, above, task_counter(), cursor, none, False)
     band_start = np.zeros(n_bands + 1, np.int64)
-    total = 0
-    for b in range(n_bands):   # counts becomes each chunk's first slot in each band
-        band_start[b] = total
-        for c in range(n_chunks):
-            k = counts[c, b]
-            counts[c, b] = total
-            total += k
-    band_start[n_bands] = total
-    band_tris = np.empty(total, np.int64)
-    for c in prange(n_chunks):
+    np.cumsum(cursor.sum(axis=0), out=band_start[1:])
+    first = band_start[:-1] + np.cumsum(cursor, axis=0) - cursor   # each chunk's first slot in each band
+    band_tris = np.empty(int(band_start[-1]), np.int64)
+    run_lanes(_bin_lane, lanes(n_chunks), ys, tris, height, below, above, task_counter(), first, band_tris, True)
+    return band_start, band_tris
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _bin_lane(lane, lanes, ys, tris, height, below, above, chunks, cursor, band_tris, write):
+    """One lane of binning: chunks taken from the counter `chunks`; each triangle's bands counted
+    (cursor[chunk, band] += 1), or with write, its entries written at cursor, advancing it."""
+    n_tris = tris.shape[0]
+    c = take(chunks)
+    while c < cursor.shape[0]:
         for t in range(c * _BIN_CHUNK, min((c + 1) * _BIN_CHUNK, n_tris)):
             b0, b1 = _band_range(ys, tris, t, height, below, above)
             for b in range(b0, b1):
-                band_tris[counts[c, b]] = t
-                counts[c, b] += 1
-    return band_start, band_tris
+                if write:
+                    band_tris[cursor[c, b]] = t
+                cursor[c, b] += 1
+        c = take(chunks)
 
 
 @njit(cache=True, inline="always")
@@ -354,8 +359,8 @@ def _walk(t, band_y0, band_y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor,
 def _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf):
     """A band's rows cleared by the thread that draws them (first touch of fresh memory, in cache).
 
-    Plain loops, not slice assignments: inside a parallel loop Numba may
-    hoist a slice's view out of the branch that guards it.
+    Plain loops, not slice assignments: inside a parallel loop Numba
+    hoisted a slice's view out of the branch that guards it.
     """
     height, width, k_attr = depth.shape[0], depth.shape[1], attr_block.shape[0] // 8
     for y in range(y0, y1):
@@ -391,32 +396,29 @@ def _draw_band(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_factor, p
     return written
 
 
-@njit(cache=True, parallel=True)
-def raster_bands(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar, anchored,
-                 band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, n_lanes):
-    """Every band in parallel, on n_lanes lanes (raster/tasks.py); returns the number of fragments
-    that passed the depth test. Values stepped in float64: anchored or incremental (_walk).
+@njit(cache=True, nogil=True, error_model="numpy")
+def raster_lane(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar, anchored,
+                band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, bands, written):
+    """One lane of the frame (raster/tasks.py: run_lanes): bands taken from the counter `bands` until
+    none are left, each drawn and its count of fragments that passed the depth test written to
+    written[band]. Values stepped in float64: anchored or incremental (_walk).
 
     A band first clears its rows of the buffers asked for: depth to 1,
     ids to -1, attributes to attr_clear (an empty attr_clear leaves them;
     it must be empty for `planar` row planes, which rasterize checks).
     """
-    written = np.zeros(band_start.shape[0] - 1, np.int64)
     attr_block = pixel_block(attr_clear, attr_buf.dtype)
     attr_flat = attr_buf.reshape(attr_buf.size)
-    bands = task_counter()
-    height, width = depth.shape[0], depth.shape[1]
-    for _ in prange(n_lanes):      # each lane takes bands as it comes free (raster/tasks.py)
-        scratch = _scratch(attrs.shape[1] + A)
-        target = (planar, depth, attr_buf, id_buf)
+    height = depth.shape[0]
+    scratch = _scratch(attrs.shape[1] + A)
+    target = (planar, depth, attr_buf, id_buf)
+    b = take(bands)
+    while b < written.shape[0]:
+        y0, y1 = b * BAND, min((b + 1) * BAND, height)
+        _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
+        written[b] = _draw_band(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris,
+                                ids, offset_factor, perspective, flip, anchored, scratch, target)
         b = take(bands)
-        while b < written.shape[0]:
-            y0, y1 = b * BAND, min((b + 1) * BAND, height)
-            _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
-            written[b] = _draw_band(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris,
-                                    ids, offset_factor, perspective, flip, anchored, scratch, target)
-            b = take(bands)
-    return written.sum()
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -431,27 +433,24 @@ def _draw_band_f32(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, offset_facto
     return written
 
 
-@njit(cache=True, parallel=True)
-def raster_bands_f32(xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar,
-                     band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, n_lanes):
-    """raster_bands with the attributes carried in float32 (stepping = "incremental-float32"): a
+@njit(cache=True, nogil=True, error_model="numpy")
+def raster_lane_f32(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, offset_factor, perspective, flip, planar,
+                    band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, bands,
+                    written):
+    """raster_lane with the attributes carried in float32 (stepping = "incremental-float32"): a
     kernel of its own, compiled only for a scene that asks for that way."""
-    written = np.zeros(band_start.shape[0] - 1, np.int64)
     attr_block = pixel_block(attr_clear, attr_buf.dtype)
     attr_flat = attr_buf.reshape(attr_buf.size)
-    bands = task_counter()
-    height, width = depth.shape[0], depth.shape[1]
-    for _ in prange(n_lanes):
-        scratch = _scratch(attrs.shape[1] + A)
-        target = (planar, depth, attr_buf, id_buf, np.empty(attrs.shape[1] + A), np.empty(attrs.shape[1] + A))
+    height = depth.shape[0]
+    scratch = _scratch(attrs.shape[1] + A)
+    target = (planar, depth, attr_buf, id_buf, np.empty(attrs.shape[1] + A), np.empty(attrs.shape[1] + A))
+    b = take(bands)
+    while b < written.shape[0]:
+        y0, y1 = b * BAND, min((b + 1) * BAND, height)
+        _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
+        written[b] = _draw_band_f32(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs,
+                                    tris, ids, offset_factor, perspective, flip, scratch, target)
         b = take(bands)
-        while b < written.shape[0]:
-            y0, y1 = b * BAND, min((b + 1) * BAND, height)
-            _clear_band(y0, y1, flip, clear_depth, clear_ids, attr_block, depth, attr_flat, id_buf)
-            written[b] = _draw_band_f32(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs,
-                                        tris, ids, offset_factor, perspective, flip, scratch, target)
-            b = take(bands)
-    return written.sum()
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -479,38 +478,37 @@ def _list_band_f32(band, y0, y1, xs, ys, zs, iws, attrs, tris, ids, perspective,
     return found
 
 
-@njit(cache=True, parallel=True)
-def list_bands(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque_depth, write,
-               cursor, frag_depth, frag_face, frag_attr):
+@njit(cache=True, nogil=True, error_model="numpy")
+def list_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris,
+               opaque_depth, write, cursor, frag_depth, frag_face, frag_attr, bands):
     """The fragments in front of opaque_depth (window rows), listed per pixel by the same walk as
-    raster_bands (raster/spans.py: list_span): write False counts them into cursor, write True
-    records them at cursor, advancing it. Returns the number of fragments.
-
-    Every band in parallel, as bin_triangles binned them: a band's pixels
-    are written by one thread alone, in submission order.
+    raster_lane (raster/spans.py: list_span): write False counts them into cursor, write True
+    records them at cursor, advancing it. A lane's bands, taken from the counter `bands`, as
+    bin_triangles binned them: a band's pixels are written by one lane alone, in submission order.
     """
-    found = np.zeros(band_start.shape[0] - 1, np.int64)
     height = opaque_depth.shape[0]
-    for b in prange(band_start.shape[0] - 1):
-        found[b] = _list_band(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height),
-                              xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, _scratch(attrs.shape[1] + A),
-                              (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr))
-    return found.sum()
+    scratch = _scratch(attrs.shape[1] + A)
+    target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr)
+    b = take(bands)
+    while b < band_start.shape[0] - 1:
+        _list_band(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height), xs, ys, zs,
+                   iws, attrs, tris, ids, perspective, anchored, scratch, target)
+        b = take(bands)
 
 
-@njit(cache=True, parallel=True)
-def list_bands_f32(xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris, opaque_depth,
-                   write, cursor, frag_depth, frag_face, frag_attr):
+@njit(cache=True, nogil=True, error_model="numpy")
+def list_bands_f32(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, band_start, band_tris,
+                   opaque_depth, write, cursor, frag_depth, frag_face, frag_attr, bands):
     """list_bands with the attributes carried in float32 (stepping = "incremental-float32")."""
-    found = np.zeros(band_start.shape[0] - 1, np.int64)
     height = opaque_depth.shape[0]
-    for b in prange(band_start.shape[0] - 1):
-        target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr, np.empty(attrs.shape[1] + A),
-                  np.empty(attrs.shape[1] + A))
-        found[b] = _list_band_f32(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height),
-                                  xs, ys, zs, iws, attrs, tris, ids, perspective, _scratch(attrs.shape[1] + A),
-                                  target)
-    return found.sum()
+    scratch = _scratch(attrs.shape[1] + A)
+    target = (write, opaque_depth, cursor, frag_depth, frag_face, frag_attr, np.empty(attrs.shape[1] + A),
+              np.empty(attrs.shape[1] + A))
+    b = take(bands)
+    while b < band_start.shape[0] - 1:
+        _list_band_f32(band_tris[band_start[b]:band_start[b + 1]], b * BAND, min((b + 1) * BAND, height), xs, ys,
+                       zs, iws, attrs, tris, ids, perspective, scratch, target)
+        b = take(bands)
 
 
 STEPPING = {"incremental": False, "anchored": True, "incremental-float32": False}   # way -> anchored
@@ -564,10 +562,11 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     band_start, band_tris = bin_triangles(ys, tris, height, 0, 0)
     args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
             float(offset_factor), bool(perspective), bool(image_rows), bool(planar))
+    written = np.zeros(len(band_start) - 1, np.int64)
     buffers = (band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf,
-               lanes(len(band_start) - 1))
+               task_counter(), written)
     if stepping == "incremental-float32" and k_attr:
-        fragments = raster_bands_f32(*args, *buffers)
+        run_lanes(raster_lane_f32, lanes(len(written)), *args, *buffers)
     else:   # without attributes the float32 way is the default one: depth and 1/w are float64 in both
-        fragments = raster_bands(*args, STEPPING[stepping], *buffers)
-    return depth, attr_buf, id_buf, int(fragments)
+        run_lanes(raster_lane, lanes(len(written)), *args, STEPPING[stepping], *buffers)
+    return depth, attr_buf, id_buf, int(written.sum())

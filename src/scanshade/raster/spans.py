@@ -59,7 +59,7 @@ def _span(y, x_first, x_begin, x_end, length, row, gx, z_offset, perspective, pl
     clamp only ever removes rounding, and 1/w stays positive. With
     `planar` the attributes go to row planes, attr_buf[y, c, x]: a branch
     whose outcome never changes within a frame, so it is always predicted;
-    taken as a compile-time constant instead, it would compile raster_bands
+    taken as a compile-time constant instead, it would compile raster_lane
     once more for each layout (12 s a signature). Phong's six channels in
     planes take _span6 instead.
     """

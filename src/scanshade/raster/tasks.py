@@ -1,28 +1,28 @@
 """Work handed out as threads come free: a shared counter each thread takes the next task from.
 
-A `prange` over the rows (or bands) gives each thread one fixed range of
-them (Numba's static schedule). On a machine whose cores are shared with
-other work, one thread is then often slowed, and the frame waits for its
-range while the others sit idle. Here the parallel loop runs one
-iteration per thread (a lane), and each lane takes tasks from a counter,
-by an atomic add, until none are left: a slowed lane takes fewer, as
-OpenGL's llvmpipe hands out its tiles. The rasterizer's bands, Phong's
-rows and the vertex lighting's blocks are handed out this way.
+A fixed range of rows (or bands) for each thread, as Numba's `prange`
+schedules them, makes a frame wait on a machine whose cores are shared
+with other work: one thread is often slowed, and the frame waits for its
+range while the others sit idle. Here each lane (scanshade/lanes.py)
+takes tasks from a counter, by an atomic add, until none are left: a
+slowed lane takes fewer, as OpenGL's llvmpipe hands out its tiles. The
+rasterizer's bands, Phong's rows and the vertex lighting's blocks are
+handed out this way.
 
 Which lane draws a task never changes what is drawn in it: a task (a row
 of pixels, a band of rows) writes only its own pixels, computed the same
 way whoever takes it, so frames stay bit-identical for any thread count.
 
 Numba does not see the atomic add as a write to the counter: a kernel
-must not read the counter itself after its parallel loop (Numba may move
-the read ahead of the loop). What a lane needs to say, it writes to an
-array of its own.
+must not read the counter itself to learn what was done (Numba may move
+the read). What a lane or a task needs to say, it writes to an array of
+its own.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import get_num_threads, njit, types
+from numba import njit, types
 from numba.extending import intrinsic
 
 
@@ -71,17 +71,3 @@ def task_counter():
 def take(counter):
     """The next task of counter's (0, 1, 2, ...), never the same one twice, whichever lane asks."""
     return _fetch_add(counter)
-
-
-def blocks(n: int, size: int) -> int:
-    """How many blocks of `size` cover n items: the tasks of a kernel that takes them a block at a time."""
-    return -(-n // size)
-
-
-def lanes(n_tasks: int) -> int:
-    """How many lanes a parallel loop over n_tasks runs: one per thread, no more than tasks.
-
-    Asked in Python and passed to the kernel: a kernel that asked Numba
-    for its thread count itself could not be cached on disk.
-    """
-    return max(1, min(get_num_threads(), n_tasks))

@@ -33,9 +33,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import literally, njit
 
-from scanshade.raster.tasks import blocks, lanes, take, task_counter
+from scanshade.lanes import blocks
+from scanshade.raster.tasks import take, task_counter
 from scanshade.shading.folding import PlanCompiler
 from scanshade.shading.plan import (ATTENUATION, EMISSION, GLOBAL_AMBIENT, LIGHT_AMBIENT, LOCAL_LIGHTS,
                                     LOCAL_VIEWER, SEPARATE_SPECULAR, SHADOWS, SPECULAR, SPOT, kernel_bits)
@@ -312,7 +313,7 @@ def _loop_over_lights(split, name, **jit_options):
 
 # Not inline="always": Numba compiles it once per plan as a function of its own (the bits arrive as a
 # literal and fold away before typing, shading/folding.py) instead of copying its body into
-# light_vertices' parallel loop and analysing it there again, 1.3 s a variant instead of 3.1 s.
+# light_vertices' lane and analysing it there again, 1.3 s a variant instead of 3.1 s.
 # LLVM inlines it where it is small (the diffuse-only plan: tests/shading/test_plan.py); elsewhere
 # a call per vertex measured no slower.
 # light_point(n, p, mat, amb, dif, lights, global_ambient, None, None, 0, features): the clamped
@@ -323,30 +324,29 @@ sum_parts = _loop_over_lights(PARTS, "sum_parts", inline="always")
 sum_terms = _loop_over_lights(TERMS, "sum_terms", inline="always")
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def light_vertices(normals, positions, mat, vertex_colors, lights, global_ambient, features, out, n_lanes):
-    """out[v] = the clamped color at every vertex (Gouraud's and flat's input).
+@njit(cache=True, nogil=True, error_model="numpy")
+def light_vertices(lane, lanes, normals, positions, mat, vertex_colors, lights, global_ambient, features, out,
+                   tasks):
+    """out[v] = the clamped color at every vertex (Gouraud's and flat's input): one lane's share.
 
     vertex_colors: (V, 3) colors replacing the material's ambient and
     diffuse, or a (0, 3) array for the material's own. `features` is the
-    plan's bits (shading/plan.py), compiled in as a constant. The lanes
-    (n_lanes: raster/tasks.lanes of the tasks) take tasks of
-    VERTICES_PER_TASK vertices as they come free.
+    plan's bits (shading/plan.py), compiled in as a constant. Each lane
+    (shading/variants.py) takes tasks of VERTICES_PER_TASK vertices from
+    the counter `tasks` as it comes free.
     """
     literally(features)
     use_colors = vertex_colors.shape[0] > 0
     n = normals.shape[0]
-    tasks = task_counter()
-    for _ in prange(n_lanes):
+    start = take(tasks) * VERTICES_PER_TASK
+    while start < n:
+        for v in range(start, min(start + VERTICES_PER_TASK, n)):
+            ar, ag, ab, dr, dg, db = material_colors(vertex_colors, v, 0, use_colors, mat)
+            out[v, 0], out[v, 1], out[v, 2] = light_point(
+                normals[v, 0], normals[v, 1], normals[v, 2],
+                positions[v, 0], positions[v, 1], positions[v, 2],
+                mat, ar, ag, ab, dr, dg, db, lights, global_ambient, None, None, 0, features)
         start = take(tasks) * VERTICES_PER_TASK
-        while start < n:
-            for v in range(start, min(start + VERTICES_PER_TASK, n)):
-                ar, ag, ab, dr, dg, db = material_colors(vertex_colors, v, 0, use_colors, mat)
-                out[v, 0], out[v, 1], out[v, 2] = light_point(
-                    normals[v, 0], normals[v, 1], normals[v, 2],
-                    positions[v, 0], positions[v, 1], positions[v, 2],
-                    mat, ar, ag, ab, dr, dg, db, lights, global_ambient, None, None, 0, features)
-            start = take(tasks) * VERTICES_PER_TASK
 
 
 def lit_vertices(normals, points, material, colors, lights, global_ambient, features) -> np.ndarray:
@@ -354,5 +354,6 @@ def lit_vertices(normals, points, material, colors, lights, global_ambient, feat
     many lanes as its tasks of VERTICES_PER_TASK vertices need."""
     out = np.empty((len(normals), 3))
     call_variant(light_vertices, 6, np.ascontiguousarray(normals), np.ascontiguousarray(points), material, colors,
-                 lights, global_ambient, kernel_bits(features), out, lanes(blocks(len(normals), VERTICES_PER_TASK)))
+                 lights, global_ambient, kernel_bits(features), out, task_counter(),
+                 work=blocks(len(normals), VERTICES_PER_TASK))
     return out

@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import literally, njit
 
 from scanshade.raster.tasks import take, task_counter
 from scanshade.shading.folding import PlanCompiler
@@ -58,9 +58,9 @@ def row_planes(attrs: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(attrs, np.float32).transpose(0, 2, 1))
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
-                 global_ambient, features, background, out, n_lanes):
+@njit(cache=True, nogil=True, error_model="numpy")
+def shade_pixels(lane, lanes, attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
+                 global_ambient, features, background, out, rows):
     """Light every covered pixel from its interpolated normal and position; the rest get the background.
 
     attr_buf[y, :, x] holds (n, p) or (n, p, vertex color), in row planes
@@ -68,14 +68,12 @@ def shade_pixels(attr_buf, id_buf, face_material, face_back, face_normal, materi
     renormalized here. A normal that interpolation cancelled (length 0)
     falls back to the face's own normal. Back faces (face_back) are lit with
     their material and the normal negated, as two-sided lighting says.
-    `features` is the plan's bits (shading/plan.py), compiled in as a constant;
-    n_lanes: raster/tasks.lanes of the rows.
+    `features` is the plan's bits (shading/plan.py), compiled in as a constant.
+    One lane's share (shading/variants.py): rows taken from the counter `rows` as it comes free.
     """
     literally(features)
-    rows = task_counter()
-    for _ in prange(n_lanes):       # each lane takes rows as it comes free (raster/tasks.py)
-        _shade_rows(rows, attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
-                    global_ambient, features, background, out)
+    _shade_rows(rows, attr_buf, id_buf, face_material, face_back, face_normal, materials, lights,
+                global_ambient, features, background, out)
 
 
 @njit(cache=True, error_model="numpy", fastmath=CONTRACT, pipeline_class=PlanCompiler)
@@ -84,11 +82,11 @@ def _shade_rows(rows, attr_buf, id_buf, face_material, face_back, face_normal, m
     """A lane's work: rows taken from the counter `rows` until none is left, each row in chunks,
     runs of adjacent covered pixels of one material and side, CHUNK at most.
 
-    The parallel loop's body is this one call: a call per row from the
-    parallel loop took 10 to 17 % of the pixel kernel (the teapot at 640x480,
-    1.33 against 1.10 ms on one thread), and the row's code inlined into the
-    parallel loop doubled the variant's compile time, since Numba's parallel
-    passes analyse every statement of the loop's body. The row loop is
+    A lane is this one call: a call per row took 10 to 17 % of the pixel
+    kernel (the teapot at 640x480, 1.33 against 1.10 ms on one thread), and
+    the row's code inlined into a parallel loop doubled the variant's compile
+    time, since Numba's parallel passes analyse every statement of the
+    loop's body. The row loop is
     written out here rather than inlined from a function of its own: Numba
     copies an inlined function's IR twice, block by block with the whole
     variable scope each time, and that copy of the row took a fifth of each

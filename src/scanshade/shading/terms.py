@@ -28,7 +28,7 @@ infinite attenuation.
 from __future__ import annotations
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import literally, njit
 
 from scanshade.shading.folding import PlanCompiler
 from scanshade.shading.lighting import _clamp01, _scaled, material_colors, pixel_normal, sum_parts, sum_terms
@@ -37,9 +37,8 @@ from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE
 # Unclamped per-vertex terms are capped here, so that an infinite attenuation (a
 # vertex at a light with k_c = 0) interpolates as a large number, never as inf - inf.
 TERM_CAP = 1e30
-# Lanes (shading/variants.py): the two heaviest effect kernels are serial code run on every
-# thread at once, since each effect plan compiles them anew and a parallel=True kernel takes
-# two to three times as long to compile. The plain path keeps parallel=True: its launch is faster.
+# Lanes (shading/variants.py, scanshade/lanes.py): serial code run on every thread at once, as
+# every kernel of a frame is; each effect plan compiles these anew.
 VERTEX_BLOCK = 2048     # vertices per block of a lane
 FRAGMENT_BLOCK = 4096   # fragments per block of a lane
 
@@ -100,10 +99,11 @@ def light_vertex_terms(lane, lanes, normals, positions, mat, vertex_colors, ligh
                     out[v, 3], out[v, 4], out[v, 5] = _cap(sr), _cap(sg), _cap(sb)
 
 
-@njit(cache=True, parallel=True, error_model="numpy", pipeline_class=PlanCompiler)
-def combine_terms(attrs, n_slots, visibility, texel, features, out):
+@njit(cache=True, nogil=True, error_model="numpy", pipeline_class=PlanCompiler)
+def combine_terms(lane, lanes, attrs, n_slots, visibility, texel, features, out):
     """Per fragment: primary = base + sum of visible terms, likewise the secondary; each clamped;
-    then times the texel (TEXTURE), plus the secondary, clamped.
+    then times the texel (TEXTURE), plus the secondary, clamped. A lane's every lanes-th block
+    of FRAGMENT_BLOCK fragments.
 
     attrs[k] starts with the terms of term_layout; visibility[k, j] is
     shadow slot j's (unused without SHADOWS); texel[k] the RGBA texel
@@ -113,21 +113,22 @@ def combine_terms(attrs, n_slots, visibility, texel, features, out):
     separate = (features & SEPARATE_SPECULAR) != 0
     base = 6 if separate else 3
     per_slot = 6 if separate else 3
-    for k in prange(attrs.shape[0]):
-        for c in range(3):
-            p = float(attrs[k, c])
-            s = float(attrs[k, 3 + c]) if separate else 0.0
-            if (features & SHADOWS) != 0:
-                for j in range(n_slots):
-                    vis = float(visibility[k, j])
-                    o = base + j * per_slot
-                    p += _scaled(vis, float(attrs[k, o + c]))
-                    if separate:
-                        s += _scaled(vis, float(attrs[k, o + 3 + c]))
-            p, s = _clamp01(p), _clamp01(s)
-            if (features & TEXTURE) != 0:
-                p *= texel[k, c]
-            out[k, c] = _clamp01(p + s)
+    for start in range(lane * FRAGMENT_BLOCK, attrs.shape[0], lanes * FRAGMENT_BLOCK):
+        for k in range(start, min(start + FRAGMENT_BLOCK, attrs.shape[0])):
+            for c in range(3):
+                p = float(attrs[k, c])
+                s = float(attrs[k, 3 + c]) if separate else 0.0
+                if (features & SHADOWS) != 0:
+                    for j in range(n_slots):
+                        vis = float(visibility[k, j])
+                        o = base + j * per_slot
+                        p += _scaled(vis, float(attrs[k, o + c]))
+                        if separate:
+                            s += _scaled(vis, float(attrs[k, o + 3 + c]))
+                p, s = _clamp01(p), _clamp01(s)
+                if (features & TEXTURE) != 0:
+                    p *= texel[k, c]
+                out[k, c] = _clamp01(p + s)
 
 
 # --- Phong: every fragment lit -----------------------------------------------------------

@@ -10,16 +10,16 @@ loaded from the disk cache once, and its entry point called directly:
 a few microseconds per call.
 
 Lanes: a kernel whose first two parameters are ``lane, lanes`` is serial,
-GIL-free code over every lanes-th block of its work (blocks of a fixed
-size, so what each block computes never depends on the lane count). All
-lanes run at once, one on the calling thread and the others on a pool of
-threads, as many lanes as Numba has threads. The effect kernels of
-shading/terms.py are built this way because each effect plan compiles
-them anew: a serial kernel compiles in about 40 % of the time of a
-`parallel=True` one, whose parallel-loop machinery is compiled for every
-variant. The plain path's lighting keeps `parallel=True`: run in lanes
-beside Numba's own (OpenMP) threads, its Phong frames measured about a
-third slower, the teapot at 1920x1080 17.9 ms against 24.4 ms.
+GIL-free code over its share of the work: every lanes-th block of a fixed
+size, or tasks from a shared counter (raster/tasks.py), so what each
+block computes never depends on the lane count. All lanes run at once,
+one on the calling thread and the others on a pool of threads
+(scanshade/lanes.py), as many lanes as Numba has threads. Every kernel of
+a frame is built this way: a serial kernel compiles in about 40 % of the
+time of a `parallel=True` one, whose parallel-loop machinery is compiled
+for every variant. (Lanes beside Numba's own threads, while some kernels
+were still `parallel=True`, measured a third slower: the two pools took
+the cores from each other. With every kernel laned there are no others.)
 
 Compiling: on a thread of its own (_on_compile_thread), at the same
 shallow call depth whoever asks, so that a variant compiles as fast from
@@ -31,12 +31,13 @@ from __future__ import annotations
 import gc
 import inspect
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
 import numba
 import numpy as np
 from numba.core import types
+
+from scanshade.lanes import lane_pool
 
 # Numba's private C helper, used because it pays: it is how Numba's own dispatcher tells argument
 # types apart, in 4 us a call where typing them with numba.typeof takes 80 us.
@@ -50,9 +51,6 @@ _laned: dict[int, bool] = {}
 # Variants already found, by kernel, literal and the arguments' fingerprints: typing a call's
 # dozen arguments with numba.typeof takes some 80 us, a tenth of a small Phong frame's shading.
 _known: dict[tuple, object] = {}
-_pool_lock = threading.Lock()
-_pool: ThreadPoolExecutor | None = None
-_pool_size = 0
 
 
 def call_variant(kernel, literal_index: int, *args, work: int | None = None):
@@ -68,7 +66,7 @@ def call_variant(kernel, literal_index: int, *args, work: int | None = None):
     if lanes == 1:
         entry(0, 1, *args)
         return None
-    pending = [_workers(lanes - 1).submit(entry, lane, lanes, *args) for lane in range(1, lanes)]
+    pending = [lane_pool(lanes - 1).submit(entry, lane, lanes, *args) for lane in range(1, lanes)]
     entry(0, lanes, *args)
     for job in pending:
         job.result()
@@ -158,16 +156,6 @@ def _is_laned(kernel) -> bool:
         names = list(inspect.signature(kernel.py_func).parameters)[:2]
         _laned[key] = names == ["lane", "lanes"]
     return _laned[key]
-
-
-def _workers(size: int) -> ThreadPoolExecutor:
-    """The pool the extra lanes run on, grown when Numba's thread count grows."""
-    global _pool, _pool_size
-    with _pool_lock:
-        if _pool is None or _pool_size < size:
-            _pool = ThreadPoolExecutor(max_workers=size, thread_name_prefix="scanshade-lane")
-            _pool_size = size
-        return _pool
 
 
 def compiled_variants(kernel) -> list[int]:
