@@ -181,7 +181,8 @@ def composite_samples(lane, lanes, offsets, depth, mask, color, alpha, longest, 
             if n == 0:
                 continue
             _sorted(start, n, depth, color, alpha, order)
-            total[:] = 0.0
+            for c in range(4):
+                total[c] = 0.0
             for s in range(n_samples):
                 slot = sample_slot[p, s]
                 if slot >= 0:

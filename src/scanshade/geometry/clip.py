@@ -69,6 +69,9 @@ def _outcodes(planes, pos, v):
     return code
 
 
+# The kernels here copy rows value by value: a slice assignment (dpos[m, :] = spos[i, :]) is
+# general broadcasting code that Numba compiles anew for each pair of array types; the four of them
+# made the clipper compile in 8 s instead of 2.
 @njit(cache=True)
 def _cut(planes, p, src, spos, sattr, n, dst, dpos, dattr):
     """One Sutherland-Hodgman step: polygon (src, spos, sattr)[:n] against plane p."""
@@ -80,8 +83,10 @@ def _cut(planes, p, src, spos, sattr, n, dst, dpos, dattr):
         dj = _dist(planes, p, spos, j)
         if di >= 0.0:
             dst[m] = src[i]
-            dpos[m, :] = spos[i, :]
-            dattr[m, :k_attr] = sattr[i, :k_attr]
+            for c in range(4):
+                dpos[m, c] = spos[i, c]
+            for c in range(k_attr):
+                dattr[m, c] = sattr[i, c]
             m += 1
         if (di >= 0.0) != (dj >= 0.0):
             a, b, da, db = (i, j, di, dj) if di >= 0.0 else (j, i, dj, di)
@@ -101,8 +106,10 @@ def _clip_one(planes, pos, attr, tri, src, ppos, pattr, src2, ppos2, pattr2):
     for c in range(3):
         v = tri[c]
         src[c] = v
-        ppos[c, :] = pos[v, :]
-        pattr[c, :] = attr[v, :]
+        for k in range(4):
+            ppos[c, k] = pos[v, k]
+        for k in range(attr.shape[1]):
+            pattr[c, k] = attr[v, k]
     n = 3
     for p in range(6):
         n = _cut(planes, p, src, ppos, pattr, n, src2, ppos2, pattr2)
@@ -180,7 +187,8 @@ def _write(lane, lanes, planes, pos, attr, tris, kind, tri_start, new_start, n_v
         for t in range(start, min(start + LANE_BLOCK, n)):
             o = tri_start[t]
             if kind[t] == 1:
-                out_tris[o, :] = tris[t, :]
+                for c in range(3):
+                    out_tris[o, c] = tris[t, c]
                 out_src[o] = t
             elif kind[t] == 2:
                 count, src, ppos, pattr = _clip_one(planes, pos, attr, tris[t], *bufs)
@@ -189,8 +197,10 @@ def _write(lane, lanes, planes, pos, attr, tris, kind, tri_start, new_start, n_v
                     if src[i] >= 0:
                         index[i] = src[i]
                     else:
-                        new_pos[nv, :] = ppos[i, :]
-                        new_attr[nv, :] = pattr[i, :]
+                        for c in range(4):
+                            new_pos[nv, c] = ppos[i, c]
+                        for c in range(k_attr):
+                            new_attr[nv, c] = pattr[i, c]
                         index[i] = n_vertices + nv
                         nv += 1
                 for i in range(count - 2):          # a fan from the first vertex

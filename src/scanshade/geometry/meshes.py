@@ -383,9 +383,11 @@ def _crease_kernel(
             normals[corner, 1] = sy / length
             normals[corner, 2] = sz / length
         elif not degenerate[face] and unit_ok:
-            normals[corner, :] = unit[face, :]
+            for c in range(3):
+                normals[corner, c] = unit[face, c]
         else:   # no area, or an area too large for float64 (coordinates near 1e200): never NaN
-            normals[corner, :] = fallback
+            for c in range(3):
+                normals[corner, c] = fallback[c]
 
         output_id[corner] = -1
         for k in range(starts[point], starts[point + 1]):

@@ -498,19 +498,19 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, 
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def ms_fragment_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, perspective, anchored, pattern, band_start,
-                      band_tris, width, counter, f_attr, f_face, f_weight, pix_start, pix_count, sample_depth,
-                      sample_slot, bands, found):
+def ms_fragment_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, no_offsets, perspective, anchored, pattern,
+                      band_start, band_tris, width, counter, f_attr, f_face, f_weight, pix_start, pix_count,
+                      sample_depth, sample_slot, bands, found):
     """ms_bands for fragments shaded after rasterizing (Phong): each band's samples drawn as there,
     then listed as one fragment per pixel and primitive (_band_fragments); pixels p = y width + x
-    in window rows. found[band] = the fragments the band has."""
+    in window rows. found[band] = the fragments the band has. no_offsets: an empty read-only
+    array, as ms_bands' offsets are typed, so that both compile one _draw_band_ms."""
     n_samples, k_attr = pattern.shape[0], attrs.shape[1]
     height = pix_count.shape[0] // width
     scratch = _scratch(k_attr + A)
     ms = _ms_scratch(n_samples)
     slot = np.empty(n_samples, np.int64)
     nothing = np.zeros(k_attr, np.float32)
-    no_offsets = np.zeros(0)
     sdepth = np.empty((BAND, width, n_samples), np.float32)
     sid = np.empty((BAND, width, n_samples), np.int32)
     sattr = np.empty((BAND, width, n_samples, k_attr), np.float32)
@@ -544,7 +544,8 @@ def _resolve_rows(lane, lanes, pix_start, pix_count, f_weight, f_color, n_sample
         for x in range(width):
             p = y * width + x
             covered = 0
-            total[:] = 0.0
+            for c in range(3):
+                total[c] = 0.0
             for k in range(pix_start[p], pix_start[p] + pix_count[p]):
                 covered += f_weight[k]
                 for c in range(3):
@@ -583,7 +584,8 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
     tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
     args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
-            bool(perspective), stepping == "anchored", pattern, band_start, band_tris, width)
+            as_input(np.zeros(0), np.float64), bool(perspective), stepping == "anchored", pattern, band_start,
+            band_tris, width)
     # This thread's buffers from its last frame of the size: fresh pages would cost a page fault each.
     pix_start = scratch("ms_pix_start", (height * width,), np.int64)
     pix_count = scratch("ms_pix_count", (height * width,), np.int32)
