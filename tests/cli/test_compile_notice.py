@@ -3,6 +3,7 @@ time apart from the drawing (scanshade/compiletime.py)."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -53,3 +54,18 @@ def test_a_warm_command_says_nothing_and_stats_show_the_cache_load(tmp_path):
     assert loaded > 0.0
     parts = sum(rows[k] for k in ("load", "geometry", "raster", "shade", "write"))
     assert abs(parts + loaded - rows["total"]) <= 5.0 + 6 * 0.05 + 1e-6
+
+
+def test_a_batch_says_it_once_in_the_parent_while_it_warms(tmp_path):
+    # an empty kernel cache of its own (the first run on a machine) and two worker processes: the
+    # parent's warm-up compiles and says so once; the workers load what it compiled and say nothing
+    for i in range(2):
+        (tmp_path / f"s{i}.toml").write_text('[render]\nshading = "flat"\n[[light]]\n[[object]]\nmesh = "cube"\n'
+                                             f'material = {{ diffuse = [0.1, 0.{2 + i}, 0.3] }}\n')
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    done = subprocess.run([sys.executable, "-m", "scanshade", "batch", str(tmp_path / "s0.toml"),
+                           str(tmp_path / "s1.toml"), "-o", str(tmp_path / "out"), "--size", "32x24", "--jobs", "2"],
+                          capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines() == [ANNOUNCEMENT]
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.png")) == ["s0.png", "s1.png"]

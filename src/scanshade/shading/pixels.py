@@ -38,7 +38,7 @@ import math
 import numpy as np
 from numba import literally, njit
 
-from scanshade.raster.tasks import take, task_counter
+from scanshade.raster.tasks import take
 from scanshade.shading.folding import PlanCompiler
 from scanshade.shading.lighting import (L_AMB, L_ATT, L_COS_CUTOFF, L_DIF, L_DIR, L_HAS_SPEC, L_IS_ATTEN,
                                         L_IS_SPOT, L_POS, L_REFLECT, L_SPE, L_SPOT_EXP, M_AMB, M_DIF, M_SHINE,
