@@ -28,13 +28,13 @@ def builtin_scene_path() -> Path:
 
 
 
-def _print_stats(stats, load_s: float, write_s: float, load_kernels) -> None:
+def _print_stats(stats, load_s: float, write_s: float, load_kernels, kernels) -> None:
+    """The stages' drawing times, and the command's kernel time (kernels: compiletime.between over
+    the whole command, so that a kernel loaded between two stages is counted too)."""
     rows = [("load", load_s - load_kernels.compiled - load_kernels.loaded)]
     rows += [(k, stats.seconds.get(k, 0.0)) for k in ("geometry", "raster", "shade")]
     rows.append(("write", write_s))
-    compiled = stats.kernels.compiled + load_kernels.compiled
-    loaded = stats.kernels.loaded + load_kernels.loaded
-    compilations = stats.kernels.compilations + load_kernels.compilations
+    compiled, loaded, compilations = kernels.compiled, kernels.loaded, kernels.compilations
     for name, seconds in rows:
         click.echo(f"  {name:<9}{seconds * 1e3:9.1f} ms")
     click.echo(f"  {'total':<9}{(sum(s for _, s in rows) + compiled + loaded) * 1e3:9.1f} ms")
@@ -172,7 +172,7 @@ def render(scene, output, shading, specular, stepping, samples, alpha, size, sta
         fail(f"{output}: cannot write: {error.strerror or error}")
     if stats:
         click.echo(f"{output}: {image.shape[1]}x{image.shape[0]}, {loaded.render.shading if shading is None else shading}")
-        _print_stats(frame_stats, t1 - t0, t3 - t2, load_kernels)
+        _print_stats(frame_stats, t1 - t0, t3 - t2, load_kernels, compiletime.between(t0, t3))
 
 
 # Commands that live in their own modules (their heavy imports stay inside them).

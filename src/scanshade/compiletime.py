@@ -9,6 +9,10 @@ only after the cache has missed. So loading is the lock's time less the
 compilations'. The intervals are kept (few: a loaded kernel is called
 without the lock), so that a frame's stages can give back the kernel time
 that fell inside them (pipeline.RenderStats) and show drawing alone.
+Numba signals the lock before taking it, so lanes that load their
+kernels on several threads at once make one interval, the time the
+frame waited for them; the intervals are the process's, so two frames
+drawn on two threads at once each count the other's kernels too.
 
 A command line asks (announce) to be told of a first compilation: the
 first "numba:compile" of the process then writes one line on stderr.
@@ -21,6 +25,7 @@ Nothing here imports Numba until watch() is called, so `--help` stays fast.
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from dataclasses import dataclass
 
@@ -68,35 +73,44 @@ def watch() -> None:
         return
     from numba.core import event
 
+    guard = threading.Lock()   # lanes on several threads may load their kernels at once
+
     class _Lock(event.Listener):
         depth, started, compiling, compilations = 0, 0.0, 0.0, 0
 
         def on_start(self, ev):
-            if self.depth == 0:
-                self.started, self.compiling, self.compilations = time.perf_counter(), 0.0, 0
-            self.depth += 1
+            with guard:
+                if self.depth == 0:
+                    self.started, self.compiling, self.compilations = time.perf_counter(), 0.0, 0
+                self.depth += 1
 
         def on_end(self, ev):
-            self.depth -= 1
-            if self.depth == 0:
-                _intervals.append((self.started, time.perf_counter(), self.compiling, self.compilations))
+            with guard:
+                self.depth -= 1
+                if self.depth == 0:
+                    _intervals.append((self.started, time.perf_counter(), self.compiling, self.compilations))
 
     class _Compile(event.Listener):
         depth, started = 0, 0.0
 
         def on_start(self, ev):
-            if self.depth == 0:
-                self.started = time.perf_counter()
-                if _state["announce"] and not _state["announced"]:
-                    _state["announced"] = True
-                    print(ANNOUNCEMENT, file=sys.stderr, flush=True)
-            self.depth += 1
+            with guard:
+                if self.depth == 0:
+                    self.started = time.perf_counter()
+                    say = _state["announce"] and not _state["announced"]
+                    _state["announced"] = _state["announced"] or say
+                else:
+                    say = False
+                self.depth += 1
+            if say:
+                print(ANNOUNCEMENT, file=sys.stderr, flush=True)
 
         def on_end(self, ev):
-            self.depth -= 1
-            if self.depth == 0:
-                lock.compiling += time.perf_counter() - self.started
-                lock.compilations += 1
+            with guard:
+                self.depth -= 1
+                if self.depth == 0:
+                    lock.compiling += time.perf_counter() - self.started
+                    lock.compilations += 1
 
     lock = _Lock()
     event.register("numba:compiler_lock", lock)

@@ -169,9 +169,9 @@ def check_frame_memory(scene) -> None:
     r = scene.render
     need = r.width * r.height * FRAME_BYTES_PER_PIXEL
     if r.samples > 1:   # a lane's band-local samples (raster/multisample.py), one set a thread
-        from numba import get_num_threads
+        from scanshade.lanes import thread_count
 
-        need += get_num_threads() * 16 * r.width * r.samples * SAMPLE_BYTES
+        need += thread_count() * 16 * r.width * r.samples * SAMPLE_BYTES
         if r.shading == "phong" or _has_effects(scene):   # the fragment list: 1.25 fragments a pixel
             need += r.width * r.height * FRAGMENT_BYTES_PER_PIXEL
         if _has_effects(scene):   # what transparency is tested against: each sample's depth and slot

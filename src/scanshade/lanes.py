@@ -4,28 +4,40 @@ A kernel whose first two parameters are ``lane, lanes`` is serial,
 GIL-free code (``nogil=True``) that does a lane's share of the work:
 every lanes-th block of a fixed size, or tasks taken from a shared
 counter (raster/tasks.py). run_lanes runs all lanes at once, lane 0 on
-the calling thread and the others on a pool of threads. What a block or
+the calling thread and the others on that thread's pool. What a block or
 a task computes never depends on the lane count, so frames are the same
 on any number of threads.
 
 Why lanes and not `parallel=True`: the same work, handed out the same
 way, without Numba's parallel-loop machinery, which is compiled anew for
 every kernel and variant (the rasterizer compiled in 17 s as a parallel
-loop of lanes, in 10 s as a lane), and a frame whose kernels are all
-laned never starts Numba's threading layer (a third of a second).
+loop of lanes, in 10 s as a lane); and Numba's threading layer is never
+started (thread_count reads the count without it).
 """
 
 from __future__ import annotations
 
+import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 
-from numba import get_num_threads
+import numba
 
 LANE_BLOCK = 4096   # items (vertices, faces, fragments) a lane takes at a time in the simple per-item kernels
 
-_pool_lock = threading.Lock()
-_pool: list = [None, 0]   # the executor and its size
+# One pool for each thread that runs lanes: two renders on two threads (a Dask worker's) each get
+# the lanes they ask for, instead of queueing behind one another's.
+_local = threading.local()
+
+
+def _forget_pools() -> None:
+    """In a forked child: the parent's pool threads do not exist there; start afresh."""
+    global _local
+    _local = threading.local()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pools)
 
 
 def blocks(n: int, size: int) -> int:
@@ -33,28 +45,45 @@ def blocks(n: int, size: int) -> int:
     return -(-n // size)
 
 
+def thread_count() -> int:
+    """The threads lanes may use: Numba's count (NUMBA_NUM_THREADS, or numba.set_num_threads once
+    called), read without starting Numba's threading layer, which no lane needs."""
+    parallel = getattr(numba.np.ufunc, "parallel", None)
+    if parallel is not None and getattr(parallel, "_is_initialized", False):
+        return numba.get_num_threads()   # set_num_threads started the layer: its count may differ
+    return numba.config.NUMBA_NUM_THREADS
+
+
 def lanes(n_tasks: int) -> int:
-    """How many lanes to run for n_tasks: one per thread Numba may use, no more than tasks, at least one.
+    """How many lanes to run for n_tasks: one per thread, no more than tasks, at least one.
 
     Asked in Python and passed to the kernel: a kernel that asked Numba
     for its thread count itself could not be cached on disk.
     """
-    return max(1, min(get_num_threads(), n_tasks))
+    return max(1, min(thread_count(), n_tasks))
 
 
 def lane_pool(size: int) -> ThreadPoolExecutor:
-    """The threads extra lanes run on, grown when Numba's thread count grows."""
-    with _pool_lock:
-        if _pool[0] is None or _pool[1] < size:
-            _pool[0], _pool[1] = ThreadPoolExecutor(max_workers=size, thread_name_prefix="scanshade-lane"), size
-        return _pool[0]
+    """This thread's pool for extra lanes, grown when more lanes are asked for."""
+    pool, held = getattr(_local, "pool", None), getattr(_local, "size", 0)
+    if pool is None or held < size:
+        if pool is not None:
+            pool.shutdown(wait=False)
+        pool = _local.pool = ThreadPoolExecutor(max_workers=size, thread_name_prefix="scanshade-lane")
+        _local.size = size
+    return pool
 
 
 def run_lanes(kernel, n_lanes: int, *args) -> None:
-    """kernel(lane, n_lanes, *args) for every lane at once: lane 0 on this thread, the others on the pool."""
+    """kernel(lane, n_lanes, *args) for every lane at once: lane 0 on this thread, the others on the pool.
+
+    Returns when every lane has: a lane that fails never leaves the others writing into the
+    caller's arrays. The error raised is lane 0's, else the first other lane's.
+    """
     pending = [lane_pool(n_lanes - 1).submit(kernel, lane, n_lanes, *args) for lane in range(1, n_lanes)]
     try:
         kernel(0, n_lanes, *args)
     finally:
-        for job in pending:
-            job.result()
+        wait(pending)
+    for job in pending:
+        job.result()

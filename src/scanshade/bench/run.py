@@ -36,6 +36,7 @@ import numpy as np
 
 from scanshade.bench.metrics import SPECULAR_THRESHOLD, compare, region_errors
 from scanshade.bench.reference import AREA_SUBPIXELS, edge_reference, measured_kind, reference_image
+from scanshade.lanes import thread_count
 from scanshade.pipeline import RenderStats, render
 
 MODES = ("flat", "gouraud", "phong")
@@ -233,7 +234,7 @@ def machine() -> dict:
     """What the timings were taken on."""
     import numba
 
-    info = {"cpu": _cpu_model(), "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
+    info = {"cpu": _cpu_model(), "cores": os.cpu_count(), "numba_threads": thread_count(),
             "system": f"{platform.system()} {platform.machine()}", "python": platform.python_version(),
             "numpy": np.__version__, "numba": numba.__version__}
     try:

@@ -37,7 +37,7 @@ import numba
 import numpy as np
 from numba.core import types
 
-from scanshade.lanes import lane_pool
+from scanshade.lanes import lanes, run_lanes, thread_count
 
 # Numba's private C helper, used because it pays: it is how Numba's own dispatcher tells argument
 # types apart, in 4 us a call where typing them with numba.typeof takes 80 us.
@@ -61,15 +61,8 @@ def call_variant(kernel, literal_index: int, *args, work: int | None = None):
     """
     if not _is_laned(kernel):
         return _compiled(kernel, literal_index, args).entry_point(*args)
-    lanes = numba.get_num_threads() if work is None else max(1, min(numba.get_num_threads(), work))
-    entry = _compiled(kernel, literal_index + 2, (0, 1) + args).entry_point
-    if lanes == 1:
-        entry(0, 1, *args)
-        return None
-    pending = [lane_pool(lanes - 1).submit(entry, lane, lanes, *args) for lane in range(1, lanes)]
-    entry(0, lanes, *args)
-    for job in pending:
-        job.result()
+    n_lanes = thread_count() if work is None else lanes(work)
+    run_lanes(_compiled(kernel, literal_index + 2, (0, 1) + args).entry_point, n_lanes, *args)
     return None
 
 
