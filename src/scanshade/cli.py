@@ -38,12 +38,12 @@ def _print_stats(stats, load_s: float, write_s: float, load_kernels, kernels) ->
     for name, seconds in rows:
         click.echo(f"  {name:<9}{seconds * 1e3:9.1f} ms")
     click.echo(f"  {'total':<9}{(sum(s for _, s in rows) + compiled + loaded) * 1e3:9.1f} ms")
-    click.echo(f"  kernels  {kernel_summary(compiled, loaded, compilations)}")
+    click.echo(f"  kernels  {_kernel_summary(compiled, loaded, compilations)}")
     click.echo(f"  triangles {stats.triangles} submitted, {stats.clipped_triangles} rasterized; "
                f"fragments {stats.fragments}")
 
 
-def kernel_summary(compiled: float, loaded: float, compilations: int) -> str:
+def _kernel_summary(compiled: float, loaded: float, compilations: int) -> str:
     """'compiled: 12.3 s (first run, 9 kernels); loaded from the cache: 0.41 s', or the load alone."""
     load = f"loaded from the cache: {loaded:.2f} s"
     if compilations == 0:

@@ -172,9 +172,10 @@ def check_frame_memory(scene) -> None:
         from scanshade.lanes import thread_count
 
         need += thread_count() * 16 * r.width * r.samples * SAMPLE_BYTES
-        if r.shading == "phong" or _has_effects(scene):   # the fragment list: 1.25 fragments a pixel
+        effects = _has_effects(scene)
+        if r.shading == "phong" or effects:   # the fragment list: 1.25 fragments a pixel
             need += r.width * r.height * FRAGMENT_BYTES_PER_PIXEL
-        if _has_effects(scene):   # what transparency is tested against: each sample's depth and slot
+        if effects:   # what transparency is tested against: each sample's depth and slot
             need += r.width * r.height * r.samples * SAMPLE_BEHIND_BYTES
     available = _available_bytes()
     if available is not None and need > available:

@@ -27,3 +27,10 @@ def as_attributes(attrs, n_vertices: int) -> np.ndarray:
     if n_vertices:
         return as_input(attrs.reshape(n_vertices, -1), np.float64)
     return as_input(attrs.reshape(0, attrs.shape[-1] if attrs.ndim == 2 else 0), np.float64)
+
+
+def triangle_inputs(xs, ys, zs, iws, attrs, tris, ids):
+    """The rasterizer's inputs (raster/scanline.py: rasterize) as every kernel of it takes them:
+    snapped x, y int64; z, 1/w float64; attributes (as_attributes); (T, 3) int64 triangles; int32 ids."""
+    return (as_input(xs, np.int64), as_input(ys, np.int64), as_input(zs, np.float64), as_input(iws, np.float64),
+            as_attributes(attrs, len(xs)), as_input(np.reshape(tris, (-1, 3)), np.int64), as_input(ids, np.int32))

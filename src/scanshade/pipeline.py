@@ -32,20 +32,17 @@ compiletime.watch()   # before the first kernel is called: its compile or cache 
 @dataclass
 class RenderStats:
     """Where a frame's time went (seconds) and how much it drew. A stage's seconds are its drawing:
-    the kernels compiled or loaded from the cache meanwhile are counted apart, in kernels."""
+    the kernels compiled or loaded from the cache meanwhile are left out (compiletime.between
+    tells them)."""
 
     seconds: dict[str, float] = field(default_factory=dict)
     triangles: int = 0          # submitted, after culling
     clipped_triangles: int = 0  # handed to the rasterizer
     fragments: int = 0          # passed the depth test (or line fragments written)
-    kernels: compiletime.KernelTime = field(default_factory=compiletime.KernelTime)
 
     def add(self, stage: str, since: float) -> float:
         now = time.perf_counter()
         spent = compiletime.between(since, now)
-        self.kernels.compiled += spent.compiled
-        self.kernels.loaded += spent.loaded
-        self.kernels.compilations += spent.compilations
         self.seconds[stage] = self.seconds.get(stage, 0.0) + (now - since) - spent.compiled - spent.loaded
         return now
 

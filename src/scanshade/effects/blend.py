@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from scanshade.kernelargs import as_attributes, as_input
+from scanshade.kernelargs import triangle_inputs
 from scanshade.lanes import lanes, run_lanes
 from scanshade.raster.multisample import ms_list_bands, pattern_reach, sample_pattern
 from scanshade.raster.scanline import bin_triangles, list_kernel
@@ -52,7 +52,7 @@ def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspe
     fragments are offsets[p]:offsets[p + 1], in submission order; pixel[k] = y * width + x of fragment k.
     """
     height, width = opaque_depth.shape
-    xs, ys, zs, iws, attrs, tris, ids = _inputs(xs, ys, zs, iws, attrs, tris, ids)
+    xs, ys, zs, iws, attrs, tris, ids = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
     band_start, band_tris = bin_triangles(ys, tris, height, 0, 0)
     list_bands, anchored = list_kernel(stepping)
 
@@ -71,7 +71,7 @@ def collect_sample_fragments(xs, ys, zs, iws, attrs, tris, ids, sample_depth, *,
     and depth at the pixel's center (raster/multisample.py: list_write). Returns (offsets, depth,
     face, mask, attrs, pixel); mask[k] has bit s set for the samples fragment k is in front at."""
     pattern = sample_pattern(samples)
-    xs, ys, zs, iws, attrs, tris, ids = _inputs(xs, ys, zs, iws, attrs, tris, ids)
+    xs, ys, zs, iws, attrs, tris, ids = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
     band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
 
     def list_pass(write, cursor, depth, face, mask, frag_attr):
@@ -82,11 +82,6 @@ def collect_sample_fragments(xs, ys, zs, iws, attrs, tris, ids, sample_depth, *,
     offsets, (depth, face, mask, frag_attr), pixel = _two_passes(height * width, attrs.shape[1], list_pass,
                                                                  masked=True)
     return offsets, depth, face, mask, frag_attr, pixel
-
-
-def _inputs(xs, ys, zs, iws, attrs, tris, ids):
-    return (as_input(xs, np.int64), as_input(ys, np.int64), as_input(zs, np.float64), as_input(iws, np.float64),
-            as_attributes(attrs, len(xs)), as_input(np.reshape(tris, (-1, 3)), np.int64), as_input(ids, np.int32))
 
 
 def _records(n, k_attr, masked):
@@ -118,8 +113,9 @@ def _nearer(i, j, depth, color, alpha):
 
 
 @njit(cache=True, inline="always")
-def _sorted(start, n, depth, color, alpha, order):
-    """order[:n] = the pixel's fragments start..start + n, nearest first (insertion sort)."""
+def _sorted_layers(p, offsets, depth, color, alpha, order):
+    """How many fragments pixel p has; order[:n] = them, nearest first (insertion sort)."""
+    start, n = offsets[p], offsets[p + 1] - offsets[p]
     for i in range(n):
         k = start + i
         j = i
@@ -127,6 +123,7 @@ def _sorted(start, n, depth, color, alpha, order):
             order[j] = order[j - 1]
             j -= 1
         order[j] = k
+    return n
 
 
 @njit(cache=True, inline="always")
@@ -149,11 +146,9 @@ def composite_lists(lane, lanes, offsets, depth, color, alpha, longest, frame, c
     order = np.empty(longest, np.int64)
     for y in range(lane, height, lanes):
         for x in range(width):
-            p = y * width + x
-            start, n = offsets[p], offsets[p + 1] - offsets[p]
+            n = _sorted_layers(y * width + x, offsets, depth, color, alpha, order)
             if n == 0:
                 continue
-            _sorted(start, n, depth, color, alpha, order)
             r, g, b = float(frame[y, x, 0]), float(frame[y, x, 1]), float(frame[y, x, 2])
             covered = float(cover[y, x]) if cover.shape[0] > 0 else 0.0
             for i in range(n - 1, -1, -1):
@@ -173,16 +168,13 @@ def composite_samples(lane, lanes, offsets, depth, mask, color, alpha, longest, 
     keeps what the opaque resolve gave it. A lane's rows: every lanes-th."""
     height, width, n_samples = frame.shape[0], frame.shape[1], sample_slot.shape[1]
     order = np.empty(longest, np.int64)
-    total = np.zeros(4)
     for y in range(lane, height, lanes):
         for x in range(width):
             p = y * width + x
-            start, n = offsets[p], offsets[p + 1] - offsets[p]
+            n = _sorted_layers(p, offsets, depth, color, alpha, order)
             if n == 0:
                 continue
-            _sorted(start, n, depth, color, alpha, order)
-            for c in range(4):
-                total[c] = 0.0
+            total_r, total_g, total_b, total_a = 0.0, 0.0, 0.0, 0.0
             for s in range(n_samples):
                 slot = sample_slot[p, s]
                 if slot >= 0:
@@ -194,14 +186,12 @@ def composite_samples(lane, lanes, offsets, depth, mask, color, alpha, longest, 
                 for i in range(n - 1, -1, -1):
                     if (mask[order[i]] >> s) & 1:
                         r, g, b, covered = _over(order[i], color, alpha, r, g, b, covered)
-                total[0] += r
-                total[1] += g
-                total[2] += b
-                total[3] += covered
-            for c in range(3):
-                frame[y, x, c] = total[c] / n_samples
+                total_r, total_g, total_b, total_a = total_r + r, total_g + g, total_b + b, total_a + covered
+            frame[y, x, 0] = total_r / n_samples
+            frame[y, x, 1] = total_g / n_samples
+            frame[y, x, 2] = total_b / n_samples
             if cover.shape[0] > 0:
-                cover[y, x] = total[3] / n_samples
+                cover[y, x] = total_a / n_samples
 
 
 _NO_COVER = np.zeros((0, 0), np.float32)

@@ -75,7 +75,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from scanshade.kernelargs import as_attributes, as_input
+from scanshade.kernelargs import as_input, triangle_inputs
 from scanshade.lanes import lanes, run_lanes
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_step, sample_edge_start, sample_first_row, sort_by_y
 from scanshade.raster.framebuffer import scratch
@@ -579,13 +579,10 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
     their depth and which of the pixel's fragments each holds (-1 for none), what transparency's
     lists are tested and composited against (collect_sample_fragments)."""
     pattern = sample_pattern(samples)
-    attrs = as_attributes(attrs, len(xs))
-    xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
-    tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
+    xs, ys, zs, iws, attrs, tris, ids = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
     band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
-    args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
-            as_input(np.zeros(0), np.float64), bool(perspective), stepping == "anchored", pattern, band_start,
-            band_tris, width)
+    args = (xs, ys, zs, iws, attrs, tris, ids, as_input(np.zeros(0), np.float64), bool(perspective), stepping == "anchored", pattern,
+            band_start, band_tris, width)
     # This thread's buffers from its last frame of the size: fresh pages would cost a page fault each.
     pix_start = scratch("ms_pix_start", (height * width,), np.int64)
     pix_count = scratch("ms_pix_count", (height * width,), np.int32)
@@ -626,18 +623,15 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
     Returns the samples written.
     """
     pattern = sample_pattern(samples)
-    colors = as_attributes(colors, len(xs))
+    xs, ys, zs, iws, colors, tris, ids = triangle_inputs(xs, ys, zs, iws, colors, tris, ids)
     height, width = color.shape[0], color.shape[1]
     if colors.shape[1] != color.shape[2]:
         raise ValueError(f"{colors.shape[1]} color channels for a frame of {color.shape[2]}")
-    xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
-    tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
     cover = np.zeros((0, 0), np.float32) if cover is None else cover
     offsets = as_input(np.zeros(0) if offsets is None else offsets, np.float64)   # one signature either way
     written = np.zeros(len(band_start) - 1, np.int64)
-    run_lanes(ms_bands, lanes(len(written)), xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), colors, tris,
-              as_input(ids, np.int32), offsets, bool(perspective), bool(image_rows), stepping == "anchored", pattern,
-              band_start, band_tris, np.asarray(background, np.float32).reshape(-1), color, cover, task_counter(),
-              written)
+    run_lanes(ms_bands, lanes(len(written)), xs, ys, zs, iws, colors, tris, ids, offsets, bool(perspective), bool(image_rows),
+              stepping == "anchored", pattern, band_start, band_tris, np.asarray(background, np.float32).reshape(-1),
+              color, cover, task_counter(), written)
     return int(written.sum())

@@ -108,7 +108,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from scanshade.kernelargs import as_attributes, as_input
+from scanshade.kernelargs import as_input, triangle_inputs
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 from scanshade.raster.framebuffer import fill_values, pixel_block
 from scanshade.raster.spans import (A, BLOCK, IW, Z, depth_span, depth_span_f32, list_span, list_span_f32,
@@ -543,7 +543,7 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     """
     if stepping not in STEPPING:
         raise ValueError(f"stepping must be one of {', '.join(STEPPING)}, got {stepping!r}")
-    attrs = as_attributes(attrs, len(xs))
+    xs, ys, zs, iws, attrs, tris, ids = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
     k_attr = attrs.shape[1]
     attr_clear = np.zeros(0, np.float32)
     if (attr_buf is None or clear) and clear_attrs is not None:
@@ -557,11 +557,8 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     clear_depth, clear_ids = depth is None or clear, id_buf is None or clear
     depth = np.empty((height, width), np.float32) if depth is None else depth
     id_buf = np.empty((height, width), np.int32) if id_buf is None else id_buf
-    xs, ys = as_input(xs, np.int64), as_input(ys, np.int64)
-    tris = as_input(np.reshape(tris, (-1, 3)), np.int64)
     band_start, band_tris = bin_triangles(ys, tris, height, 0, 0)
-    args = (xs, ys, as_input(zs, np.float64), as_input(iws, np.float64), attrs, tris, as_input(ids, np.int32),
-            float(offset_factor), bool(perspective), bool(image_rows), bool(planar))
+    args = (xs, ys, zs, iws, attrs, tris, ids, float(offset_factor), bool(perspective), bool(image_rows), bool(planar))
     written = np.zeros(len(band_start) - 1, np.int64)
     buffers = (band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf,
                task_counter(), written)
