@@ -84,13 +84,14 @@ def test_the_options_reach_the_frame_and_refusals_are_one_line(tmp_path):
     frame = np.load(tmp_path / "a.npy")
     assert frame.shape == (40, 40, 4)
     assert set(np.unique(frame[..., 3] * 8)) == set(range(9))   # every count of 8 samples at the sphere's rim
-    refused = subprocess.run([sys.executable, "-m", "scanshade", "render", str(scene), "-o", str(tmp_path / "b.png"),
-                              "--alpha", "--shading", "wireframe"], capture_output=True, text=True)
+    scene.write_text(scene.read_text().replace("[render]\n", "[render]\nsamples = 3\n"))
+    (tmp_path / "b.png").write_bytes(b"kept")
+    refused = subprocess.run([sys.executable, "-m", "scanshade", "render", str(scene), "-o", str(tmp_path / "b.png")],
+                             capture_output=True, text=True)
     assert refused.returncode == 2
-    assert refused.stderr.strip().splitlines() == [
-        f"scanshade: error: {scene}: [render] alpha: alpha = true is not drawn with shading = 'wireframe': "
-        "the coverage alpha is for the filled modes"]
-    assert not (tmp_path / "b.png").exists()
+    assert len(refused.stderr.strip().splitlines()) == 1
+    assert refused.stderr.startswith(f"scanshade: error: {scene}: [render] samples: ")
+    assert (tmp_path / "b.png").read_bytes() == b"kept"
 
 
 def _halves(shading, samples):
@@ -154,12 +155,12 @@ def test_explain_names_the_samples():
     assert "samples:" not in explain(_scene())
 
 
-def _lined(shading, ty, extra_objects=()):
+def _lined(shading, ty, extra_objects=(), samples=4, alpha=False, line_color=(1.0, 1.0, 1.0)):
     """The 2 x 2 square (window x 10..30) with its bottom edge at window y = 10 + 10 ty, 4 samples,
     white lines on black."""
     square = {"mesh": {"primitive": "plane", "size": 2.0}, "rotate": [90.0, 0.0, 0.0], "translate": [0.0, ty, 0.0]}
-    data = {"render": {"width": 40, "height": 40, "shading": shading, "samples": 4, "background": [0.0, 0.0, 0.0],
-                       "line_color": [1.0, 1.0, 1.0]},
+    data = {"render": {"width": 40, "height": 40, "shading": shading, "samples": samples, "alpha": alpha,
+                       "background": [0.0, 0.0, 0.0], "line_color": list(line_color)},
             "camera": {"projection": "ortho", "ortho": [-2.0, 2.0, -2.0, 2.0], "eye": [0.0, 0.0, 5.0]},
             "object": [square, *extra_objects]}
     return scanshade.render(scene_from_dict(data, "lines.toml", "."))
@@ -183,6 +184,36 @@ def test_hidden_line_hides_the_samples_of_edges_behind_a_face():
     assert wire[20, 25].max() > 0.2
     np.testing.assert_array_equal(hidden[20, 25], [0.0, 0.0, 0.0])
     np.testing.assert_array_equal(hidden[40 - 1 - 10, 15], [0.75, 0.75, 0.75])   # the near edges stay
+
+
+@pytest.mark.parametrize("shading", ["wireframe", "hidden-line"])
+def test_a_line_modes_alpha_counts_the_samples_of_its_lines_and_of_hidden_lines_faces(shading):
+    # black lines on black: the alpha is what was drawn, not what differs from the background
+    frame = _lined(shading, 0.075, alpha=True, line_color=(0.0, 0.0, 0.0))
+    assert frame.shape == (40, 40, 4)
+    assert frame[..., :3].max() == 0.0
+    alpha = frame[..., 3]
+    # window row 10: the line holds the samples at heights 0.375, 0.625, 0.875; the face (from
+    # y = 10.75 up) only the one at 0.875, which the line holds too
+    assert alpha[40 - 1 - 10, 15] == 0.75
+    # row 11: the line holds the sample at 0.125; the face all four
+    assert alpha[40 - 1 - 11, 15] == (0.25 if shading == "wireframe" else 1.0)
+    assert alpha[40 - 1 - 9, 15] == 0.0
+    assert alpha[40 - 1 - 20, 14] == (0.0 if shading == "wireframe" else 1.0)   # inside, off the lines
+
+
+def test_one_sampled_line_modes_alpha_is_their_pixels():
+    wire = _lined("wireframe", 0.075, samples=1, alpha=True)
+    np.testing.assert_array_equal(wire[..., 3], (wire[..., 0] > 0).astype(np.float32))
+    assert 60 < wire[..., 3].sum() < 120   # the square's four sides and its diagonal, about 20 px each
+    hidden = _lined("hidden-line", 0.075, samples=1, alpha=True, line_color=(0.0, 0.0, 0.0))
+    faces = scanshade.render(scene_from_dict(
+        {"render": {"width": 40, "height": 40, "shading": "unlit", "alpha": True},
+         "camera": {"projection": "ortho", "ortho": [-2.0, 2.0, -2.0, 2.0], "eye": [0.0, 0.0, 5.0]},
+         "object": [{"mesh": {"primitive": "plane", "size": 2.0}, "rotate": [90.0, 0.0, 0.0],
+                     "translate": [0.0, 0.075, 0.0]}]}, "square.toml", "."))[..., 3]
+    lines = _lined("wireframe", 0.075, samples=1, alpha=True)[..., 3]
+    np.testing.assert_array_equal(hidden[..., 3], np.maximum(faces, lines))
 
 
 # OpenGL's 4 sample positions, x within the pixel (window coordinates), as the issue of the standard gives them

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scanshade import compiletime
-from scanshade.errors import SceneError
 from scanshade.frame import Lighting, check_frame_memory, drawn_scene, scene_parts
 from scanshade.geometry import transform
 from scanshade.plain import draw_filled, draw_lines_mode
@@ -68,15 +67,6 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
     return draw_filled(mode, parts, lighting, stats, color, cover), True
 
 
-def _check_modes(scene):
-    """The coverage alpha is the filled modes': asked of a line mode it is refused, not drawn otherwise."""
-    r = scene.render
-    if r.alpha and r.shading in LINE_MODES:
-        raise SceneError(scene.source, "render", "alpha",
-                         f"alpha = true is not drawn with shading = {r.shading!r}: the coverage alpha is for "
-                         "the filled modes")
-
-
 def render_frame(scene, stats: RenderStats | None = None, features: int | None = None,
                  out: np.ndarray | None = None) -> np.ndarray:
     """Render a loaded scene; returns (height, width, 3) float32, row 0 at the top.
@@ -88,7 +78,6 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     stats = stats if stats is not None else RenderStats()
     scene = drawn_scene(scene)
     r = scene.render
-    _check_modes(scene)
     if out is None:   # a frame drawn into the caller's array has been drawn at that size before
         check_frame_memory(scene)
     target = framebuffer.color_target(r.height, r.width, out, channels=4 if r.alpha else 3)
@@ -101,7 +90,7 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     stats.add("geometry", t)
     mode = r.shading
     if mode in LINE_MODES:
-        color, image_rows = draw_lines_mode(mode, parts, scene, stats), False
+        color, image_rows = draw_lines_mode(mode, parts, scene, stats, cover), False
     else:
         color, image_rows = _filled(mode, parts, scene, view, features, stats, color_target, cover)
     if not image_rows:

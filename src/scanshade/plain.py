@@ -179,10 +179,11 @@ def _draw_multisampled(mode, parts, lighting, stats, color, cover):
     return color
 
 
-def _edges(parts, scene, stats, color, depth):
+def _edges(parts, scene, stats, color, depth, line_color=None):
     from scanshade.raster.lines import draw_lines, triangle_edges
 
     r = scene.render
+    line_color = r.line_color if line_color is None else line_color
     for part in parts:
         a, b = triangle_edges(part.faces)
         p0, p1 = clip_segments(part.clip[a], part.clip[b], r.width, r.height)
@@ -191,21 +192,28 @@ def _edges(parts, scene, stats, color, depth):
         stats.fragments += draw_lines((e0[:, 0] + 1) * sx, (e0[:, 1] + 1) * sy, (e0[:, 2] + 1) * 0.5,
                                       (e1[:, 0] + 1) * sx, (e1[:, 1] + 1) * sy, (e1[:, 2] + 1) * 0.5,
                                       color, depth if depth is not None else np.ones((1, 1), np.float32),
-                                      np.clip(np.asarray(r.line_color, dtype=np.float64), 0.0, 1.0), depth is not None)
+                                      np.clip(np.asarray(line_color, dtype=np.float64), 0.0, 1.0), depth is not None)
 
 
-def draw_lines_mode(mode, parts, scene, stats) -> np.ndarray:
-    """wireframe or hidden-line: a new frame in window rows (row 0 at the bottom)."""
+def draw_lines_mode(mode, parts, scene, stats, cover=None) -> np.ndarray:
+    """wireframe or hidden-line: a new frame in window rows (row 0 at the bottom). cover, when given
+    ((height, width) float32, window rows), gets each pixel's covered fraction: the lines' samples,
+    and hidden-line's faces too (they are drawn, in the background color, as OpenGL draws them)."""
     if scene.render.samples > 1:
-        return _lines_multisampled(mode, parts, scene, stats)
+        return _lines_multisampled(mode, parts, scene, stats, cover)
     color = cleared_frame(scene)
-    if mode == "wireframe":
-        _edges(parts, scene, stats, color, None)
-        return color
-    empty = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
-    depth, _, _ = fill(empty, scene, stats, perspective=False, offset_factor=1.0, image_rows=False)
+    depth = None
+    if mode == "hidden-line":
+        empty = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
+        depth, _, id_buf = fill(empty, scene, stats, perspective=False, offset_factor=1.0, image_rows=False)
     t = time.perf_counter()
     _edges(parts, scene, stats, color, depth)
+    if cover is not None:   # the lines once more, into a mask: a line may have the background's color
+        mask = np.zeros(color.shape, np.float32)
+        _edges(parts, scene, stats, mask, depth, line_color=(1.0, 1.0, 1.0))
+        cover[:] = mask[..., 0]
+        if depth is not None:
+            cover[id_buf >= 0] = 1.0
     stats.add("raster", t)
     return color
 
@@ -282,7 +290,7 @@ def _line_quads(parts, scene):
     return corners.reshape(-1, 2), depth.reshape(-1), tris
 
 
-def _lines_multisampled(mode, parts, scene, stats):
+def _lines_multisampled(mode, parts, scene, stats, cover=None):
     """The line modes multisampled: each edge a 1-px-wide rectangle (OpenGL's multisampled line) whose
     samples are covered by the same rule as a triangle's; hidden-line's faces first, pushed back by
     glPolygonOffset(1, 1) and in the background color, so each line sample is tested against the
@@ -306,7 +314,7 @@ def _lines_multisampled(mode, parts, scene, stats):
     t = stats.add("geometry", t)
     color = np.empty((r.height, r.width, 3), np.float32)
     stats.fragments += rasterize_ms(xs, ys, zs, np.ones(len(xs)), colors, tris, np.arange(len(tris), dtype=np.int32),
-                                    samples=r.samples, color=color, background=background, perspective=False,
-                                    image_rows=False, stepping=r.stepping, offsets=offsets)
+                                    samples=r.samples, color=color, background=background, cover=cover,
+                                    perspective=False, image_rows=False, stepping=r.stepping, offsets=offsets)
     stats.add("raster", t)
     return color

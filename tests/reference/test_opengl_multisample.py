@@ -79,9 +79,10 @@ def test_the_reference_offers_opengls_four_samples():
 
 
 # Pixels holding the same number of line samples as OpenGL's. What is left (at most 0.06 %, single
-# samples): llvmpipe leaves out line samples in the last column of some of its 64-px tiles, and a
-# line sample half a pixel off its segment, over a steep neighboring face, is a near tie with that
-# face's offset depth.
+# samples): llvmpipe leaves out line samples in the last column of some of its 64-px tiles; and over
+# a face it hides some line samples that lie in front of that face's offset plane (glPolygonOffset(1,
+# 1) at the sample) by hundreds to thousands of depth units r: not a rounding tie, a rule of its
+# own not found yet. Those samples keep hidden-line's covered pixels under the filled modes' 45 dB.
 LINE_SAMPLE_SHARE_MIN = 0.999
 LINE_PSNR_MIN = FRAME_PSNR_MIN
 
@@ -91,10 +92,11 @@ LINE_PSNR_MIN = FRAME_PSNR_MIN
 def test_four_sample_lines_match_opengls(name, shading):
     """OpenGL's multisampled lines are rectangles 1 px wide (glPolygonMode GL_LINE; hidden-line's faces
     first, in the background color, behind glPolygonOffset(1, 1)); scanshade's are drawn the same way.
-    A pixel's color is the fraction of its samples the lines hold, so the share compared is exact."""
+    A pixel's color is the fraction of its samples the lines hold, so the share compared is exact;
+    the alpha counts the samples drawn, lines and hidden-line's faces, as OpenGL's does."""
     scene = _sized(SCENE_MAKERS[name](), shading=shading, samples=4)
-    theirs, _ = gl_reference.render_gl(scene)
-    ours = scanshade.render(scene)
+    theirs, their_alpha = gl_reference.render_gl(scene)
+    ours = scanshade.render(scene, alpha=True)
     back = np.asarray(scene.render.background)
     line = np.asarray(scene.render.line_color)
     channel = int(np.argmax(np.abs(line - back)))
@@ -105,4 +107,10 @@ def test_four_sample_lines_match_opengls(name, shading):
     assert (held(theirs) > 0).sum() > 2000, "no lines drawn: the comparison would prove nothing"
     share = float(np.mean(held(ours) == held(theirs)))
     assert share >= LINE_SAMPLE_SHARE_MIN, f"{100 * share:.3f} % of pixels hold OpenGL's line samples"
-    assert _psnr(ours.astype(np.float64) - theirs) >= LINE_PSNR_MIN
+    our_alpha, their_alpha = ours[..., 3], np.round(their_alpha * 4) / 4
+    alpha_share = float(np.mean(our_alpha == their_alpha))
+    assert alpha_share >= ALPHA_SHARE_MIN, f"alpha equal on {100 * alpha_share:.3f} % of the pixels"
+    assert _psnr(ours[..., :3].astype(np.float64) - theirs) >= LINE_PSNR_MIN
+    edge = ((our_alpha > 0) & (our_alpha < 1)) | ((their_alpha > 0) & (their_alpha < 1))
+    near = np.abs(_bytes(ours[..., :3]) - _bytes(theirs)).max(axis=2) <= 2
+    assert float(near[edge].mean()) >= EDGE_NEAR_SHARE_MIN
