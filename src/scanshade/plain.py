@@ -282,8 +282,11 @@ def _line_quads(parts, scene):
     half = snap(np.column_stack((-d[:, 1], d[:, 0])) / (2.0 * length[:, None]))   # half a pixel across
     s0, s1 = snap(w0[:, :2]), snap(w1[:, :2])
     corners = np.stack([s0 + half, s0 - half, s1 - half, s1 + half], axis=1)
-    # depth on the line's own plane, constant across it: each corner's projection onto the segment
-    along = ((corners / SUBPIXEL - w0[:, None, :2]) * d[:, None, :]).sum(axis=2) / (length ** 2)[:, None]
+    # depth on the line's own plane, constant across it: each corner's projection onto the segment.
+    # llvmpipe anchors a line's planes half a pixel off (its line setup subtracts a pixel offset of
+    # 0.5 that its coverage does not): a sample's depth is the plane's half a pixel up and right,
+    # measured on Mesa's 4-sample hidden lines (tests/reference); the corners say the same here.
+    along = ((corners / SUBPIXEL + 0.5 - w0[:, None, :2]) * d[:, None, :]).sum(axis=2) / (length ** 2)[:, None]
     depth = w0[:, 2:3] + along * (w1[:, 2:3] - w0[:, 2:3])
     base = 4 * np.arange(len(w0))[:, None]
     tris = np.vstack([np.hstack((base, base + 1, base + 2)), np.hstack((base, base + 2, base + 3))])

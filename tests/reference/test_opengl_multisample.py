@@ -78,13 +78,18 @@ def test_the_reference_offers_opengls_four_samples():
     assert set(np.unique(alpha)) == {0.0, 0.25, 0.5, 0.75, 1.0}
 
 
-# Pixels holding the same number of line samples as OpenGL's. What is left (at most 0.06 %, single
-# samples): llvmpipe leaves out line samples in the last column of some of its 64-px tiles; and over
-# a face it hides some line samples that lie in front of that face's offset plane (glPolygonOffset(1,
-# 1) at the sample) by hundreds to thousands of depth units r: not a rounding tie, a rule of its
-# own not found yet. Those samples keep hidden-line's covered pixels under the filled modes' 45 dB.
-LINE_SAMPLE_SHARE_MIN = 0.999
-LINE_PSNR_MIN = FRAME_PSNR_MIN
+# llvmpipe's lines leave out some covered samples in the last column and the last row of its
+# 64-px tiles (a sample up to 0.47 px inside the line's rectangle, found sample by sample with
+# glSampleMaski): there scanshade's pixels must hold at least OpenGL's samples, and the covered
+# pixels' 45 dB is measured off those rows and columns. Everywhere the share of pixels holding
+# OpenGL's samples is the filled modes' alpha bound.
+LLVMPIPE_TILE = 64
+
+
+def _tile_edges(height, width):
+    """Image-order mask of the pixels in the last row or column of llvmpipe's tiles (window rows)."""
+    window_y = (height - 1 - np.arange(height))[:, None]
+    return (window_y % LLVMPIPE_TILE == LLVMPIPE_TILE - 1) | (np.arange(width)[None, :] % LLVMPIPE_TILE == LLVMPIPE_TILE - 1)
 
 
 @pytest.mark.parametrize("name", ["teapot", "diffuse_spheres"])
@@ -105,12 +110,17 @@ def test_four_sample_lines_match_opengls(name, shading):
         return np.round((image[..., channel] - back[channel]) / (line[channel] - back[channel]) * 4)
 
     assert (held(theirs) > 0).sum() > 2000, "no lines drawn: the comparison would prove nothing"
-    share = float(np.mean(held(ours) == held(theirs)))
-    assert share >= LINE_SAMPLE_SHARE_MIN, f"{100 * share:.3f} % of pixels hold OpenGL's line samples"
+    same = held(ours) == held(theirs)
+    assert float(same.mean()) >= ALPHA_SHARE_MIN, f"{100 * same.mean():.3f} % of pixels hold OpenGL's line samples"
+    tile_edge = _tile_edges(*same.shape)
+    assert (held(ours) >= held(theirs))[tile_edge].all(), "fewer samples than OpenGL's at a tile's edge"
     our_alpha, their_alpha = ours[..., 3], np.round(their_alpha * 4) / 4
     alpha_share = float(np.mean(our_alpha == their_alpha))
     assert alpha_share >= ALPHA_SHARE_MIN, f"alpha equal on {100 * alpha_share:.3f} % of the pixels"
-    assert _psnr(ours[..., :3].astype(np.float64) - theirs) >= LINE_PSNR_MIN
+    diff = ours[..., :3].astype(np.float64) - theirs
+    assert _psnr(diff) >= FRAME_PSNR_MIN, f"whole frame {_psnr(diff):.1f} dB"
+    interior = (our_alpha == 1.0) & (their_alpha == 1.0) & ~tile_edge
+    assert _psnr(diff[interior]) >= INTERIOR_PSNR_MIN, f"covered pixels {_psnr(diff[interior]):.1f} dB"
     edge = ((our_alpha > 0) & (our_alpha < 1)) | ((their_alpha > 0) & (their_alpha < 1))
     near = np.abs(_bytes(ours[..., :3]) - _bytes(theirs)).max(axis=2) <= 2
     assert float(near[edge].mean()) >= EDGE_NEAR_SHARE_MIN
