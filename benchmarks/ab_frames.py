@@ -1,6 +1,6 @@
 """Frame times of one commit against another's, interleaved on one host: the goal cases of bench_opengl.py.
 
-    python benchmarks/ab_frames.py --base REV [--rounds 7] [--frames 30] [--threads 2] [--stepping WAY]
+    python benchmarks/ab_frames.py --base REV [--rounds 7] [--frames 30] [--threads 2] [--stepping WAY] [--samples N]
     python benchmarks/ab_frames.py --ways anchored,incremental [--rounds 7] ...
 
 REV is checked out into a temporary git worktree; each side is a worker
@@ -11,7 +11,7 @@ alternates from round to round, so the times of a ratio are taken seconds
 apart. A case's time is the median of --frames frames drawn into one
 output array (render(..., out=)); each ratio reported is the median of
 the rounds' own ratios, new / old. --stepping renders this checkout's
-side in that way of [render] stepping. --ways OLD,NEW instead times two
+side in that way of [render] stepping; --samples draws both sides with N samples a pixel. --ways OLD,NEW instead times two
 ways of stepping of this checkout in one worker process, a case's two
 ways back to back.
 """
@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import scanshade
 from scanshade.scene.load import scene_from_dict
-root, sphere, default_way = Path(sys.argv[1]), json.loads(sys.argv[2]), sys.argv[3] or None
+root, sphere, default_way, samples = Path(sys.argv[1]), json.loads(sys.argv[2]), sys.argv[3] or None, int(sys.argv[4])
 def scene_of(name):
     if name == "teapot":
         return scanshade.load_scene(root / "scenes" / "teapot.toml")
@@ -50,7 +50,7 @@ for line in sys.stdin:
     name, w, h, mode, frames, stepping = json.loads(line)
     stepping = stepping or default_way
     scene = scenes.setdefault(name, scene_of(name))
-    keys = dict(shading=mode, size=(w, h))
+    keys = dict(shading=mode, size=(w, h), samples=samples)
     if stepping:
         keys["stepping"] = stepping
     out = np.empty((h, w, 3), np.float32)
@@ -65,10 +65,10 @@ for line in sys.stdin:
 
 
 class Worker:
-    def __init__(self, src: Path, threads: int, stepping: str | None):
+    def __init__(self, src: Path, threads: int, stepping: str | None, samples: int = 1):
         env = dict(os.environ, PYTHONPATH=str(src), NUMBA_NUM_THREADS=str(threads))
         self.process = subprocess.Popen([sys.executable, "-c", _WORKER, str(ROOT), json.dumps(SPHERE_200K),
-                                         stepping or ""], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                         stepping or "", str(samples)], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                         text=True)
 
     def time(self, name, size, mode, frames, stepping=None) -> float:
@@ -82,12 +82,13 @@ class Worker:
 
 
 def run(base_src: Path | None, rounds: int, frames: int, threads: int, stepping: str | None,
-        ways: tuple[str, str] | None = None) -> dict:
+        ways: tuple[str, str] | None = None, samples: int = 1) -> dict:
     """{case: {"old": [seconds per round], "new": [...]}}: two commits, or (ways) two ways of one."""
     if ways is None:
-        sides = {"old": (Worker(base_src, threads, None), None), "new": (Worker(ROOT / "src", threads, stepping), None)}
+        sides = {"old": (Worker(base_src, threads, None, samples), None),
+                 "new": (Worker(ROOT / "src", threads, stepping, samples), None)}
     else:
-        worker = Worker(ROOT / "src", threads, None)
+        worker = Worker(ROOT / "src", threads, None, samples)
         sides = {"old": (worker, ways[0]), "new": (worker, ways[1])}
     keys = [(name, size, mode) for name, size in CASES for mode in MODES]
     times = {k: {"old": [], "new": []} for k in keys}
@@ -126,10 +127,11 @@ def main() -> int:
     parser.add_argument("--frames", type=int, default=30)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--stepping")
+    parser.add_argument("--samples", type=int, default=1, choices=(1, 4, 8, 16))
     args = parser.parse_args()
     if args.ways:
         ways = tuple(args.ways.split(","))
-        times = run(None, args.rounds, args.frames, args.threads, None, ways)
+        times = run(None, args.rounds, args.frames, args.threads, None, ways, args.samples)
         print(f"stepping {ways[0]} (old) against {ways[1]} (new), this checkout; {args.threads} threads, "
               f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}, median of {args.frames} "
               f"frames, {args.rounds} rounds")
@@ -140,11 +142,12 @@ def main() -> int:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), args.base], check=True,
                        capture_output=True)
         try:
-            times = run(tree / "src", args.rounds, args.frames, args.threads, args.stepping)
+            times = run(tree / "src", args.rounds, args.frames, args.threads, args.stepping, samples=args.samples)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=False)
     print(f"{args.base} (old) against this checkout (new); {args.threads} threads, {os.cpu_count()} cores, "
-          f"{platform.processor() or platform.machine()}, median of {args.frames} frames, {args.rounds} rounds")
+          f"{platform.processor() or platform.machine()}, median of {args.frames} frames, {args.rounds} rounds, "
+          f"{args.samples} sample(s) a pixel")
     print(report(times))
     return 0
 

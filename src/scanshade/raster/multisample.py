@@ -350,17 +350,16 @@ def ms_list_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, perspective, a
 
 
 @njit(cache=True, inline="always")
-def _clear_samples(background, sdepth, sid, scolor, touched):
+def _clear_samples(sdepth, sid, touched):
     """The samples the last band touched cleared (a fresh buffer's touched range is every pixel),
-    and the touched ranges emptied for the next band."""
+    and the touched ranges emptied for the next band. A sample's values are not: they are read
+    only where a primitive holds the sample (sid >= 0), and then it has written them."""
     width = sdepth.shape[1]
     for yy in range(sdepth.shape[0]):
         for x in range(touched[yy, 0], touched[yy, 1]):
             for s in range(sdepth.shape[2]):
                 sdepth[yy, x, s] = 1.0
                 sid[yy, x, s] = -1
-                for c in range(scolor.shape[3]):
-                    scolor[yy, x, s, c] = background[c]
         touched[yy, 0], touched[yy, 1] = width, 0
 
 
@@ -388,10 +387,16 @@ def _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover):
                 if cover.shape[0] > 0:
                     cover[r, x] = 0.0
                 continue
+            if _whole(sid, yy, x, n_samples):   # S equal values: their mean is the value, exactly
+                for c in range(color.shape[2]):
+                    color[r, x, c] = scolor[yy, x, 0, c]
+                if cover.shape[0] > 0:
+                    cover[r, x] = 1.0
+                continue
             for c in range(color.shape[2]):
                 total = 0.0
                 for s in range(n_samples):
-                    total += scolor[yy, x, s, c]
+                    total += scolor[yy, x, s, c] if sid[yy, x, s] >= 0 else background[c]
                 color[r, x, c] = total / n_samples
             if cover.shape[0] > 0:
                 n = 0
@@ -417,12 +422,24 @@ def ms_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, offsets, perspectiv
     b = take(bands)
     while b < written.shape[0]:
         y0, y1 = b * BAND, min((b + 1) * BAND, height)
-        _clear_samples(background, sdepth, sid, scolor, touched)
+        _clear_samples(sdepth, sid, touched)
         written[b] = _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris,
                                    ids, offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid, scolor,
                                    touched)
         _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover)
         b = take(bands)
+
+
+@njit(cache=True, inline="always")
+def _whole(sid, yy, x, n_samples):
+    """Whether one primitive holds every sample of the pixel: most of a frame's covered pixels."""
+    first = sid[yy, x, 0]
+    if first < 0:
+        return False
+    for s in range(1, n_samples):
+        if sid[yy, x, s] != first:
+            return False
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -459,7 +476,7 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, 
     total = 0
     for y in range(y0, y1):
         for x in range(touched[y - y0, 0], touched[y - y0, 1]):
-            total += _slots(sid, y - y0, x, n_samples, slot)
+            total += 1 if _whole(sid, y - y0, x, n_samples) else _slots(sid, y - y0, x, n_samples, slot)
     start = reserve(counter, total)
     if start + total > f_face.shape[0]:
         return total
@@ -474,6 +491,17 @@ def _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, 
                 if sample_depth.shape[0] > 0:
                     for s in range(n_samples):
                         sample_depth[p, s], sample_slot[p, s] = 1.0, -1
+                continue
+            if _whole(sid, yy, x, n_samples):   # one fragment holding every sample
+                if sample_depth.shape[0] > 0:
+                    for s in range(n_samples):
+                        sample_depth[p, s], sample_slot[p, s] = sdepth[yy, x, s], 0
+                pix_start[p], pix_count[p] = k, 1
+                f_face[k], f_weight[k] = sid[yy, x, 0], n_samples
+                plane_row, plane_col = k // planes, k % planes
+                for c in range(k_attr):
+                    f_attr[plane_row, c, plane_col] = sattr[yy, x, 0, c]
+                k += 1
                 continue
             n = _slots(sid, yy, x, n_samples, slot)
             if sample_depth.shape[0] > 0:
@@ -510,7 +538,6 @@ def ms_fragment_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, no_offsets
     scratch = _scratch(k_attr + A)
     ms = _ms_scratch(n_samples)
     slot = np.empty(n_samples, np.int64)
-    nothing = np.zeros(k_attr, np.float32)
     sdepth = np.empty((BAND, width, n_samples), np.float32)
     sid = np.empty((BAND, width, n_samples), np.int32)
     sattr = np.empty((BAND, width, n_samples, k_attr), np.float32)
@@ -518,7 +545,7 @@ def ms_fragment_bands(lane, lanes, xs, ys, zs, iws, attrs, tris, ids, no_offsets
     b = take(bands)
     while b < found.shape[0]:
         y0, y1 = b * BAND, min((b + 1) * BAND, height)
-        _clear_samples(nothing, sdepth, sid, sattr, touched)
+        _clear_samples(sdepth, sid, touched)
         _draw_band_ms(band_tris[band_start[b]:band_start[b + 1]], y0, y1, xs, ys, zs, iws, attrs, tris, ids,
                       no_offsets, perspective, anchored, pattern, scratch, ms, sdepth, sid, sattr, touched)
         found[b] = _band_fragments(y0, y1, sdepth, sid, sattr, slot, touched, counter, f_attr, f_face, f_weight,
@@ -543,6 +570,14 @@ def _resolve_rows(lane, lanes, pix_start, pix_count, f_weight, f_color, n_sample
         r = height - 1 - y if flip else y
         for x in range(width):
             p = y * width + x
+            if pix_count[p] == 0 or (pix_count[p] == 1 and f_weight[pix_start[p]] == n_samples):
+                # the background alone, or one fragment alone: that color, exactly as the sums give it
+                whole = pix_count[p] == 1
+                for c in range(3):
+                    color[r, x, c] = f_color[pix_start[p], c] if whole else background[c]
+                if cover.shape[0] > 0:
+                    cover[r, x] = 1.0 if whole else 0.0
+                continue
             covered = 0
             for c in range(3):
                 total[c] = 0.0
