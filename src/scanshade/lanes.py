@@ -23,6 +23,10 @@ from concurrent.futures import ThreadPoolExecutor, wait
 
 import numba
 
+from scanshade._numba_setup import defer_blas_probe
+
+defer_blas_probe()   # every kernel runs through here: Numba's array functions loaded without SciPy's linalg
+
 LANE_BLOCK = 4096   # items (vertices, faces, fragments) a lane takes at a time in the simple per-item kernels
 
 # One pool for each thread that runs lanes: two renders on two threads (a Dask worker's) each get
