@@ -17,8 +17,8 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "scanshade"
 
 # Lowest first. A module may import its own layer's modules (no circle) and any layer below.
 LAYERS = (
-    ("scanshade._numba_setup", "scanshade.compiletime", "scanshade.errors", "scanshade.kernelargs", "scanshade.lanes",
-     "scanshade.version"),
+    ("scanshade._numba_setup", "scanshade.compiletime", "scanshade.errors", "scanshade.kernelargs",
+     "scanshade.kernelstart", "scanshade.lanes", "scanshade.version"),
     ("scanshade.scene",),
     ("scanshade.geometry",),
     ("scanshade.assets",),

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import subprocess
-import sys
 import threading
 import time
 
@@ -87,28 +85,3 @@ def test_the_thread_count_does_not_start_numbas_threading_layer(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["3", "False"]
 
-
-def test_a_render_leaves_scipys_linalg_unloaded_and_numbas_blas_at_hand():
-    # Numba's BLAS probe (an import of scipy.linalg) is deferred: a warm command does not pay for
-    # it, and a user's own np.dot and np.correlate still compile, importing it then
-    code = """
-import importlib.util, sys
-import numpy as np, numba
-import scanshade
-from scanshade.scene.load import scene_from_dict
-frame = scanshade.render(scene_from_dict({"render": {"width": 8, "height": 8}, "light": [{}],
-                                          "object": [{"mesh": "sphere"}]}, "s.toml", "."))
-print(importlib.util.find_spec("scipy") is not None, "scipy.linalg" in sys.modules, frame.shape)
-from numba.np import arraymath
-@numba.njit
-def dot(a, b):
-    return np.dot(a, b)
-@numba.njit
-def correlate(a, b):
-    return np.correlate(a, b)
-print(arraymath._HAVE_BLAS, dot(np.arange(3.0), np.ones(3)), correlate(np.arange(4.0), np.ones(2)).tolist(),
-      "scipy.linalg" in sys.modules)
-"""
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.splitlines() == ["True False (8, 8, 3)", "True 3.0 [1.0, 3.0, 5.0] True"]

@@ -23,9 +23,9 @@ from concurrent.futures import ThreadPoolExecutor, wait
 
 import numba
 
-from scanshade._numba_setup import defer_blas_probe
+from scanshade import kernelstart
 
-defer_blas_probe()   # every kernel runs through here: Numba's array functions loaded without SciPy's linalg
+kernelstart.start_lightly()   # every kernel runs through here
 
 LANE_BLOCK = 4096   # items (vertices, faces, fragments) a lane takes at a time in the simple per-item kernels
 

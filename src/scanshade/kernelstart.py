@@ -1,0 +1,68 @@
+"""What a process pays before its first kernel runs, kept to what the kernels need.
+
+Two costs of Numba's that scanshade's kernels never use:
+- Before it loads any cached kernel, Numba refreshes its CPU target: it
+  imports and installs its registries of typing and lowering (0.15 to 0.2
+  s, once a process). Rebuilding a kernel from the cache types and lowers
+  nothing (it links the stored object code and finds its entry point);
+  what it needs of the refresh is Numba's runtime, initialized here. A
+  kernel that misses the cache is compiled, and Numba's compiler
+  refreshes the target itself before it types anything.
+- When the target is refreshed, numba.np.arraymath asks whether BLAS is
+  there by importing scipy.linalg.cython_blas: 0.1 to 0.3 s where SciPy
+  is installed. Before the first compilation (Numba's numba:compile event
+  starts before its compiler refreshes the target) that module is loaded
+  with the import refused, and its answer then set to what the probe
+  finds wherever SciPy is installed; a function that does call BLAS (a
+  user's own np.dot) imports it at its compilation, as Numba always does
+  (numba.np.linalg: ensure_blas).
+Only this package's kernels load without the refresh; every other
+function's cache is Numba's own.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+
+from numba.core import caching, event
+from numba.core.runtime import rtsys
+
+_numbas_load = caching.Cache.load_overload
+
+
+def _load_overload(self, sig, target_context):
+    if not getattr(self._py_func, "__module__", "").startswith("scanshade."):
+        return _numbas_load(self, sig, target_context)
+    rtsys.initialize(target_context)
+    with self._guard_against_spurious_io_errors():
+        return self._load_overload(sig, target_context)
+
+
+def defer_blas_probe() -> None:
+    """numba.np.arraymath loaded with its BLAS probe's import refused and its answer set from SciPy's
+    presence; nothing when it is loaded already."""
+    probe = "scipy.linalg.cython_blas"
+    if "numba.np.arraymath" in sys.modules or probe in sys.modules:
+        return
+    sys.modules[probe] = None   # an import of it raises ImportError: the probe says no BLAS
+    try:
+        from numba.np import arraymath
+    finally:
+        del sys.modules[probe]
+    arraymath._HAVE_BLAS = importlib.util.find_spec("scipy") is not None
+
+
+class _BeforeCompiling(event.Listener):
+    def on_start(self, _event):
+        defer_blas_probe()
+
+    def on_end(self, _event):
+        pass
+
+
+def start_lightly() -> None:
+    """Install both for this process (once; lanes.py does, as every kernel runs through it)."""
+    if caching.Cache.load_overload is not _load_overload:
+        caching.Cache.load_overload = _load_overload
+        event.register("numba:compile", _BeforeCompiling())

@@ -1,0 +1,57 @@
+"""A process's start before its first kernel (scanshade/kernelstart.py): cached kernels loaded without
+Numba's target refresh, Numba's BLAS probe deferred, and neither changing what a user's own Numba
+functions can do."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+
+_RENDER = """
+import sys
+import numpy as np
+import scanshade
+from scanshade.scene.load import scene_from_dict
+frame = scanshade.render(scene_from_dict({"render": {"width": 16, "height": 12, "shading": "phong"},
+                                          "light": [{}], "object": [{"mesh": "sphere"}]}, "s.toml", "."))
+np.save(sys.argv[1], frame)
+print("numba.np.arraymath" in sys.modules, "scipy.linalg" in sys.modules)
+"""
+
+
+def _run(code, *args):
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.splitlines()
+
+
+def test_a_warm_render_loads_its_kernels_without_numbas_registries(tmp_path):
+    first = _run(_RENDER, str(tmp_path / "a.npy"))   # compiles what the cache lacks, or loads it
+    assert first[0].endswith("False")                  # compiling or not, SciPy's linalg is not loaded
+    # everything is cached now: no registries are loaded (numba.np.arraymath is one of them)
+    assert _run(_RENDER, str(tmp_path / "b.npy")) == ["False False"]
+    np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))
+    assert np.load(tmp_path / "a.npy").max() > 0.1
+
+
+def test_a_users_own_functions_still_compile_and_find_blas_after_a_render(tmp_path):
+    code = _RENDER + """
+import importlib.util
+import numba
+from numba.np import arraymath
+
+@numba.njit
+def dot(a, b):
+    return np.dot(a, b)
+
+@numba.njit
+def correlate(a, b):
+    return np.correlate(a, b)
+
+print(importlib.util.find_spec("scipy") is not None, arraymath._HAVE_BLAS, dot(np.arange(3.0), np.ones(3)),
+      correlate(np.arange(4.0), np.ones(2)).tolist(), "scipy.linalg" in sys.modules)
+"""
+    lines = _run(code, str(tmp_path / "c.npy"))
+    assert lines[-1] == "True True 3.0 [1.0, 3.0, 5.0] True"
