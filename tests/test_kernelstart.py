@@ -55,3 +55,37 @@ print(importlib.util.find_spec("scipy") is not None, arraymath._HAVE_BLAS, dot(n
 """
     lines = _run(code, str(tmp_path / "c.npy"))
     assert lines[-1] == "True True 3.0 [1.0, 3.0, 5.0] True"
+
+
+def _blocks(function):
+    from numba.core.compiler import run_frontend
+
+    return list(run_frontend(function).blocks.values())
+
+
+def _outside(a, n):   # a function of the tests, not of the package: Numba's own copies
+    total = 0.0
+    for i in range(n):
+        if a[i] > 0:
+            total += a[i]
+    return total
+
+
+def test_an_inlined_function_of_the_package_is_copied_with_one_scope_for_all_its_blocks():
+    from numba.core import inline_closurecall
+
+    from scanshade import lanes  # noqa: F401  (installs it)
+    from scanshade.kernelstart import _OneScopeCopy
+    from scanshade.raster.edges import edge_step
+
+    shim = inline_closurecall.copy
+    assert isinstance(shim, _OneScopeCopy)
+    ours = _blocks(edge_step.py_func)
+    copies = [shim.deepcopy(block) for block in ours]
+    assert len(ours) >= 2
+    assert len({id(c.scope) for c in copies}) == 1                  # one copied scope...
+    assert copies[0].scope is not ours[0].scope                     # ...of their own
+    assert [[str(s) for s in c.body] for c in copies] == [[str(s) for s in b.body] for b in ours]
+    assert sorted(copies[0].scope.localvars._con) == sorted(ours[0].scope.localvars._con)
+    theirs = _blocks(_outside)
+    assert len({id(shim.deepcopy(block).scope) for block in theirs}) == len(theirs)   # a scope a block

@@ -1,6 +1,6 @@
 """What a process pays before its first kernel runs, kept to what the kernels need.
 
-Two costs of Numba's that scanshade's kernels never use:
+Three costs of Numba's that scanshade's kernels do not need:
 - Before it loads any cached kernel, Numba refreshes its CPU target: it
   imports and installs its registries of typing and lowering (0.15 to 0.2
   s, once a process). Rebuilding a kernel from the cache types and lowers
@@ -16,17 +16,32 @@ Two costs of Numba's that scanshade's kernels never use:
   finds wherever SciPy is installed; a function that does call BLAS (a
   user's own np.dot) imports it at its compilation, as Numba always does
   (numba.np.linalg: ensure_blas).
-Only this package's kernels load without the refresh; every other
-function's cache is Numba's own.
+- When Numba inlines a function (inline="always"), it copies the
+  function's IR block by block, each block with a deep copy of its own of
+  the function's whole variable scope; the inlined copy then renames
+  every variable once for each of those scopes, so the caller's scope
+  grows by blocks x variables, and the next inlining of that caller copies
+  all of it again. scanshade's kernels inline a walk into a band function
+  and writers into the walk: the rasterizer's compilation spent a tenth of
+  its time in those copies (13.6 of 40 s under a profiler: 2.2 million
+  deep copies). A function of this package is copied with one memo for
+  all its blocks instead, so they share one copied scope, as the blocks
+  of a function Numba builds do.
+Only this package's kernels take these ways; every other function's
+cache and inlining are Numba's own.
 """
 
 from __future__ import annotations
 
+import copy
 import importlib.util
+import os
 import sys
 
-from numba.core import caching, event
+from numba.core import caching, event, inline_closurecall, ir
 from numba.core.runtime import rtsys
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
 
 _numbas_load = caching.Cache.load_overload
 
@@ -61,8 +76,34 @@ class _BeforeCompiling(event.Listener):
         pass
 
 
+class _OneScopeCopy:
+    """`copy` as numba.core.inline_closurecall sees it: a run of blocks of one scope from this package
+    deep-copied with one memo, so that they share one copy of the scope; anything else as copy does."""
+
+    def __init__(self):
+        self._scope = None
+        self._memo = None
+
+    def deepcopy(self, x, memo=None):
+        if memo is not None or not isinstance(x, ir.Block) or not _ours(x):
+            return copy.deepcopy(x, memo)
+        if x.scope is not self._scope:   # the next function's blocks: a memo of their own
+            self._scope, self._memo = x.scope, {}
+        return copy.deepcopy(x, self._memo)
+
+    def __getattr__(self, name):
+        return getattr(copy, name)
+
+
+def _ours(block) -> bool:
+    filename = getattr(block.loc, "filename", None) or ""
+    return os.path.abspath(filename).startswith(_PACKAGE)
+
+
 def start_lightly() -> None:
-    """Install both for this process (once; lanes.py does, as every kernel runs through it)."""
+    """Install all three for this process (once; lanes.py does, as every kernel runs through it)."""
     if caching.Cache.load_overload is not _load_overload:
         caching.Cache.load_overload = _load_overload
         event.register("numba:compile", _BeforeCompiling())
+    if inline_closurecall.copy is copy:
+        inline_closurecall.copy = _OneScopeCopy()
