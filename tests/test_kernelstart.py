@@ -37,10 +37,19 @@ def test_a_warm_render_loads_its_kernels_without_numbas_registries(tmp_path):
 
 
 def test_a_users_own_functions_still_compile_and_find_blas_after_a_render(tmp_path):
+    # the user's first function compiled in the process (kernels cached or not) runs the deferred
+    # probe: Numba's array functions load without SciPy's linalg, and BLAS is found where it is used
     code = _RENDER + """
 import importlib.util
 import numba
+
+@numba.njit
+def twice(a):
+    return 2.0 * a
+
+twice(1.0)
 from numba.np import arraymath
+print(arraymath._HAVE_BLAS, "scipy.linalg" in sys.modules)
 
 @numba.njit
 def dot(a, b):
@@ -50,11 +59,11 @@ def dot(a, b):
 def correlate(a, b):
     return np.correlate(a, b)
 
-print(importlib.util.find_spec("scipy") is not None, arraymath._HAVE_BLAS, dot(np.arange(3.0), np.ones(3)),
+print(importlib.util.find_spec("scipy") is not None, dot(np.arange(3.0), np.ones(3)),
       correlate(np.arange(4.0), np.ones(2)).tolist(), "scipy.linalg" in sys.modules)
 """
     lines = _run(code, str(tmp_path / "c.npy"))
-    assert lines[-1] == "True True 3.0 [1.0, 3.0, 5.0] True"
+    assert lines[-2:] == ["True False", "True 3.0 [1.0, 3.0, 5.0] True"]
 
 
 def _blocks(function):

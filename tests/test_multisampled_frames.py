@@ -216,6 +216,19 @@ def test_one_sampled_line_modes_alpha_is_their_pixels():
     np.testing.assert_array_equal(hidden[..., 3], np.maximum(faces, lines))
 
 
+def test_the_line_modes_alpha_counts_no_fragment_twice():
+    from scanshade.pipeline import RenderStats
+
+    data = {"render": {"width": 40, "height": 40, "shading": "wireframe"}, "object": [{"mesh": "sphere"}]}
+    counts = []
+    for alpha in (False, True):
+        stats = RenderStats()
+        frame = scanshade.render(scene_from_dict(data, "wire.toml", "."), alpha=alpha, stats=stats)
+        counts.append(stats.fragments)
+    # every edge's pixels, those two faces share drawn twice: at least the pixels lit
+    assert counts[0] == counts[1] > int((frame[..., 3] > 0).sum()) > 100
+
+
 # OpenGL's 4 sample positions, x within the pixel (window coordinates), as the issue of the standard gives them
 FOUR_SAMPLE_X = (0.375, 0.875, 0.125, 0.625)
 

@@ -9,7 +9,6 @@ the temporary folder. Importing scanshade never fails for want of a cache.
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import sys
 import tempfile
@@ -57,26 +56,3 @@ if _chosen is not None:
 
         numba.config.CACHE_DIR = _chosen
 
-
-def defer_blas_probe() -> None:
-    """Load Numba's array functions without its BLAS probe, which imports SciPy's linalg.
-
-    numba.np.arraymath, loaded with the first kernel of a process, asks
-    whether BLAS is there by importing scipy.linalg.cython_blas: 0.1 to 0.3
-    s of a warm command where SciPy is installed, for BLAS that no kernel
-    of scanshade calls. So the module is loaded here with that import
-    refused, and its answer set to what the probe finds wherever SciPy is
-    installed; a kernel that does call BLAS (np.dot in a user's own
-    function) imports it then, as Numba always does (numba.np.linalg:
-    ensure_blas). Nothing is done when Numba's array functions are loaded
-    already.
-    """
-    probe = "scipy.linalg.cython_blas"
-    if "numba.np.arraymath" in sys.modules or probe in sys.modules:
-        return
-    sys.modules[probe] = None   # an import of it raises ImportError: the probe says no BLAS
-    try:
-        from numba.np import arraymath
-    finally:
-        del sys.modules[probe]
-    arraymath._HAVE_BLAS = importlib.util.find_spec("scipy") is not None

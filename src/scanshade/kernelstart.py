@@ -9,13 +9,14 @@ Three costs of Numba's that scanshade's kernels do not need:
   kernel that misses the cache is compiled, and Numba's compiler
   refreshes the target itself before it types anything.
 - When the target is refreshed, numba.np.arraymath asks whether BLAS is
-  there by importing scipy.linalg.cython_blas: 0.1 to 0.3 s where SciPy
-  is installed. Before the first compilation (Numba's numba:compile event
-  starts before its compiler refreshes the target) that module is loaded
-  with the import refused, and its answer then set to what the probe
-  finds wherever SciPy is installed; a function that does call BLAS (a
-  user's own np.dot) imports it at its compilation, as Numba always does
-  (numba.np.linalg: ensure_blas).
+  there (ensure_blas, which imports scipy.linalg.cython_blas: 0.1 to 0.3
+  s where SciPy is installed). Before the process's first compilation,
+  of whatever function (Numba's numba:compile event starts before its
+  compiler refreshes the target), that module is loaded with the probe
+  answering no, and its answer then set to whether SciPy is installed; a
+  function that does call BLAS (a user's own np.dot) imports it at its
+  compilation, as Numba always does. Only a broken SciPy is told apart
+  later than before: at the compilation of a function that needs BLAS.
 - When Numba inlines a function (inline="always"), it copies the
   function's IR block by block, each block with a deep copy of its own of
   the function's whole variable scope; the inlined copy then renames
@@ -27,8 +28,8 @@ Three costs of Numba's that scanshade's kernels do not need:
   deep copies). A function of this package is copied with one memo for
   all its blocks instead, so they share one copied scope, as the blocks
   of a function Numba builds do.
-Only this package's kernels take these ways; every other function's
-cache and inlining are Numba's own.
+Only this package's kernels load and are inlined these ways; every other
+function's cache and inlining are Numba's own.
 """
 
 from __future__ import annotations
@@ -47,24 +48,31 @@ _numbas_load = caching.Cache.load_overload
 
 
 def _load_overload(self, sig, target_context):
-    if not getattr(self._py_func, "__module__", "").startswith("scanshade."):
+    if not (getattr(self._py_func, "__module__", None) or "").startswith("scanshade."):
         return _numbas_load(self, sig, target_context)
     rtsys.initialize(target_context)
     with self._guard_against_spurious_io_errors():
         return self._load_overload(sig, target_context)
 
 
+def _no_blas():
+    raise ImportError("the BLAS probe is deferred")
+
+
 def defer_blas_probe() -> None:
-    """numba.np.arraymath loaded with its BLAS probe's import refused and its answer set from SciPy's
-    presence; nothing when it is loaded already."""
-    probe = "scipy.linalg.cython_blas"
-    if "numba.np.arraymath" in sys.modules or probe in sys.modules:
+    """numba.np.arraymath loaded with its BLAS probe answering no, its answer then set from SciPy's
+    presence; nothing when it is loaded already. Called under Numba's compiler lock."""
+    if "numba.np.arraymath" in sys.modules:
         return
-    sys.modules[probe] = None   # an import of it raises ImportError: the probe says no BLAS
+    from numba.np import linalg
+
+    ensure_blas = linalg.ensure_blas
+    linalg.ensure_blas = _no_blas   # what arraymath takes at its import and probes with
     try:
         from numba.np import arraymath
     finally:
-        del sys.modules[probe]
+        linalg.ensure_blas = ensure_blas
+    arraymath.ensure_blas = ensure_blas
     arraymath._HAVE_BLAS = importlib.util.find_spec("scipy") is not None
 
 

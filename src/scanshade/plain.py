@@ -210,7 +210,9 @@ def draw_lines_mode(mode, parts, scene, stats, cover=None) -> np.ndarray:
     _edges(parts, scene, stats, color, depth)
     if cover is not None:   # the lines once more, into a mask: a line may have the background's color
         mask = np.zeros(color.shape, np.float32)
+        fragments = stats.fragments
         _edges(parts, scene, stats, mask, depth, line_color=(1.0, 1.0, 1.0))
+        stats.fragments = fragments   # the same fragments again: counted once
         cover[:] = mask[..., 0]
         if depth is not None:
             cover[id_buf >= 0] = 1.0

@@ -57,6 +57,23 @@ def _draw(xs, ys, tris, samples, stepping="incremental"):
     return color, cover, written
 
 
+@pytest.mark.parametrize("samples", [4, 16])
+def test_two_triangles_of_one_id_resolve_to_the_mean_of_their_own_colors(samples):
+    # the two pieces of one clipped face carry one id and colors of their own: a pixel on their
+    # shared edge is the mean of its samples' colors, never one piece's color for the whole pixel
+    xs = np.array([16, 16 * 20, 16 * 20, 16, 16 * 20, 16], np.int64) * 16
+    ys = np.array([16, 16, 16 * 9, 16, 16 * 9, 16 * 9], np.int64) * 16
+    colors = np.repeat([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], 3, axis=0)
+    color = np.zeros((H, W, 3), np.float32)
+    rasterize_ms(xs, ys, np.full(6, 0.5), np.ones(6), colors, np.arange(6).reshape(2, 3), np.full(2, 7, np.int32),
+                 samples=samples, color=color, background=(0, 0, 0), image_rows=False)
+    red, blue = reference_count(xs, ys, (0, 1, 2), samples), reference_count(xs, ys, (3, 4, 5), samples)
+    shared = (red > 0) & (blue > 0)
+    assert shared.sum() >= 10
+    np.testing.assert_array_equal(color[..., 0], (red / samples).astype(np.float32))
+    np.testing.assert_array_equal(color[..., 2], (blue / samples).astype(np.float32))
+
+
 def _random_triangles(rng, n):
     """Vertices on the 1/16 px grid, some of them off the screen."""
     return rng.integers(-3 * 16, (W + 3) * 16, (n, 3)) * 16, rng.integers(-3 * 16, (H + 3) * 16, (n, 3)) * 16

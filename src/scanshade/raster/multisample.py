@@ -389,7 +389,7 @@ def _resolve(y0, y1, flip, sid, scolor, background, touched, color, cover):
                 continue
             if _whole(sid, yy, x, n_samples):   # S equal values: their mean is the value, exactly
                 for c in range(color.shape[2]):
-                    color[r, x, c] = scolor[yy, x, 0, c]
+                    color[r, x, c] = scolor[yy, x, 0, c] + 0.0   # + 0: a -0 comes out 0, as from the sum
                 if cover.shape[0] > 0:
                     cover[r, x] = 1.0
                 continue
@@ -573,8 +573,8 @@ def _resolve_rows(lane, lanes, pix_start, pix_count, f_weight, f_color, n_sample
             if pix_count[p] == 0 or (pix_count[p] == 1 and f_weight[pix_start[p]] == n_samples):
                 # the background alone, or one fragment alone: that color, exactly as the sums give it
                 whole = pix_count[p] == 1
-                for c in range(3):
-                    color[r, x, c] = f_color[pix_start[p], c] if whole else background[c]
+                for c in range(3):   # + 0: a -0 comes out 0, as from the sums
+                    color[r, x, c] = (f_color[pix_start[p], c] if whole else background[c]) + 0.0
                 if cover.shape[0] > 0:
                     cover[r, x] = 1.0 if whole else 0.0
                 continue
@@ -655,10 +655,14 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
     cover: a (height, width) float32 array for the fraction of each
     pixel's samples covered, or None. Rows are image rows with image_rows.
     offsets: each triangle's polygon offset factor (hidden-line's faces), or None.
+    A sample records which triangle holds it, by its index, whatever the
+    ids: a pixel one triangle holds whole is resolved as its value, and the
+    pieces of one clipped face, each with its own values, are told apart.
     Returns the samples written.
     """
     pattern = sample_pattern(samples)
     xs, ys, zs, iws, colors, tris, ids = triangle_inputs(xs, ys, zs, iws, colors, tris, ids)
+    ids = np.arange(len(tris), dtype=np.int32)
     height, width = color.shape[0], color.shape[1]
     if colors.shape[1] != color.shape[2]:
         raise ValueError(f"{colors.shape[1]} color channels for a frame of {color.shape[2]}")
