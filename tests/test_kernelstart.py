@@ -17,7 +17,8 @@ from scanshade.scene.load import scene_from_dict
 frame = scanshade.render(scene_from_dict({"render": {"width": 16, "height": 12, "shading": "phong"},
                                           "light": [{}], "object": [{"mesh": "sphere"}]}, "s.toml", "."))
 np.save(sys.argv[1], frame)
-print("numba.np.arraymath" in sys.modules, "scipy.linalg" in sys.modules)
+print("numba.np.arraymath" in sys.modules, "scipy.linalg" in sys.modules,
+      "numba.core.inline_closurecall" in sys.modules)
 """
 
 
@@ -29,9 +30,10 @@ def _run(code, *args):
 
 def test_a_warm_render_loads_its_kernels_without_numbas_registries(tmp_path):
     first = _run(_RENDER, str(tmp_path / "a.npy"))   # compiles what the cache lacks, or loads it
-    assert first[0].endswith("False")                  # compiling or not, SciPy's linalg is not loaded
-    # everything is cached now: no registries are loaded (numba.np.arraymath is one of them)
-    assert _run(_RENDER, str(tmp_path / "b.npy")) == ["False False"]
+    assert first[0].split()[1] == "False"              # compiling or not, SciPy's linalg is not loaded
+    # everything is cached now: no registries are loaded (numba.np.arraymath is one of them), nor
+    # Numba's inliner
+    assert _run(_RENDER, str(tmp_path / "b.npy")) == ["False False False"]
     np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))
     assert np.load(tmp_path / "a.npy").max() > 0.1
 
@@ -81,12 +83,14 @@ def _outside(a, n):   # a function of the tests, not of the package: Numba's own
 
 
 def test_an_inlined_function_of_the_package_is_copied_with_one_scope_for_all_its_blocks():
+    import numba
     from numba.core import inline_closurecall
 
-    from scanshade import lanes  # noqa: F401  (installs it)
+    from scanshade import lanes  # noqa: F401  (installs it at the next compilation)
     from scanshade.kernelstart import _OneScopeCopy
     from scanshade.raster.edges import edge_step
 
+    numba.njit(lambda x: x + 1)(1)   # a compilation
     shim = inline_closurecall.copy
     assert isinstance(shim, _OneScopeCopy)
     ours = _blocks(edge_step.py_func)

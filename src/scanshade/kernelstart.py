@@ -39,7 +39,7 @@ import importlib.util
 import os
 import sys
 
-from numba.core import caching, event, inline_closurecall, ir
+from numba.core import caching, event, ir
 from numba.core.runtime import rtsys
 
 _PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
@@ -77,8 +77,12 @@ def defer_blas_probe() -> None:
 
 
 class _BeforeCompiling(event.Listener):
+    """At the start of every compilation, before its passes run: the probe deferred and the copy
+    installed, once (Numba's inliner is not imported before something is compiled: 70 ms)."""
+
     def on_start(self, _event):
         defer_blas_probe()
+        _copy_with_one_scope()
 
     def on_end(self, _event):
         pass
@@ -108,10 +112,16 @@ def _ours(block) -> bool:
     return os.path.abspath(filename).startswith(_PACKAGE)
 
 
+def _copy_with_one_scope() -> None:
+    from numba.core import inline_closurecall
+
+    if inline_closurecall.copy is copy:
+        inline_closurecall.copy = _OneScopeCopy()
+
+
 def start_lightly() -> None:
-    """Install all three for this process (once; lanes.py does, as every kernel runs through it)."""
+    """Install all three for this process (once; lanes.py does, as every kernel runs through it):
+    the cache's way now, the other two at the first compilation."""
     if caching.Cache.load_overload is not _load_overload:
         caching.Cache.load_overload = _load_overload
         event.register("numba:compile", _BeforeCompiling())
-    if inline_closurecall.copy is copy:
-        inline_closurecall.copy = _OneScopeCopy()
