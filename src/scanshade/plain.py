@@ -179,11 +179,16 @@ def _draw_multisampled(mode, parts, lighting, stats, color, cover):
     return color
 
 
-def _edges(parts, scene, stats, color, depth, line_color=None):
+def _line_rgb(scene) -> np.ndarray:
+    """The line color, clamped as glColor's is."""
+    return np.clip(np.asarray(scene.render.line_color, dtype=np.float64), 0.0, 1.0)
+
+
+def _edges(parts, scene, stats, color, depth, line_rgb=None):
     from scanshade.raster.lines import draw_lines, triangle_edges
 
     r = scene.render
-    line_color = r.line_color if line_color is None else line_color
+    line_rgb = _line_rgb(scene) if line_rgb is None else line_rgb
     for part in parts:
         a, b = triangle_edges(part.faces)
         p0, p1 = clip_segments(part.clip[a], part.clip[b], r.width, r.height)
@@ -192,7 +197,7 @@ def _edges(parts, scene, stats, color, depth, line_color=None):
         stats.fragments += draw_lines((e0[:, 0] + 1) * sx, (e0[:, 1] + 1) * sy, (e0[:, 2] + 1) * 0.5,
                                       (e1[:, 0] + 1) * sx, (e1[:, 1] + 1) * sy, (e1[:, 2] + 1) * 0.5,
                                       color, depth if depth is not None else np.ones((1, 1), np.float32),
-                                      np.clip(np.asarray(line_color, dtype=np.float64), 0.0, 1.0), depth is not None)
+                                      line_rgb, depth is not None)
 
 
 def draw_lines_mode(mode, parts, scene, stats, cover=None) -> np.ndarray:
@@ -207,13 +212,14 @@ def draw_lines_mode(mode, parts, scene, stats, cover=None) -> np.ndarray:
         empty = [(p.clip, np.zeros((len(p.clip), 0)), p.faces) for p in parts]
         depth, _, id_buf = fill(empty, scene, stats, perspective=False, offset_factor=1.0, image_rows=False)
     t = time.perf_counter()
-    _edges(parts, scene, stats, color, depth)
-    if cover is not None:   # the lines once more, into a mask: a line may have the background's color
+    if cover is None:
+        _edges(parts, scene, stats, color, depth)
+    else:   # the lines into a mask, and the frame from it: a line may have the background's color
         mask = np.zeros(color.shape, np.float32)
-        fragments = stats.fragments
-        _edges(parts, scene, stats, mask, depth, line_color=(1.0, 1.0, 1.0))
-        stats.fragments = fragments   # the same fragments again: counted once
-        cover[:] = mask[..., 0]
+        _edges(parts, scene, stats, mask, depth, line_rgb=np.ones(3))
+        lined = mask[..., 0] > 0.0
+        color[lined] = _line_rgb(scene).astype(np.float32)
+        cover[:] = lined
         if depth is not None:
             cover[id_buf >= 0] = 1.0
     stats.add("raster", t)
@@ -305,7 +311,7 @@ def _lines_multisampled(mode, parts, scene, stats, cover=None):
     r = scene.render
     t = time.perf_counter()
     snapped, z, tris = _line_quads(parts, scene)
-    line = np.clip(np.asarray(r.line_color, dtype=np.float64), 0.0, 1.0)
+    line = _line_rgb(scene)
     background = background_rgb(scene).astype(np.float64)
     xs, ys, zs = snapped[:, 0], snapped[:, 1], z if mode == "hidden-line" else np.zeros(len(z))
     colors, offsets = np.tile(line, (len(xs), 1)), np.zeros(len(tris))
