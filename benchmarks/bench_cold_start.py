@@ -13,6 +13,8 @@ and then the teapot again, --warm times, with everything cached. The
 table is the median over the runs (the warm figure the median of all its
 renders); each command's own `--stats` line gives the seconds it spent
 compiling. No resident helper process: every command is a new process.
+Python caches the modules' bytecode as it does by default
+(PYTHONDONTWRITEBYTECODE is cleared for the commands).
 With --base REV, REV is checked out into a temporary git worktree and
 each run measures both sides, one after the other in an order that
 alternates from run to run (a shared host's speed drifts by tens of
@@ -54,6 +56,9 @@ def _render(scene: str, out: Path, env: dict, *extra: str) -> tuple[float, float
 def _run(warm: int, layer: str, src: Path | None = None) -> dict:
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, NUMBA_THREADING_LAYER=layer)
+        # Python's own default, as a user's shell has it: the modules' bytecode is cached beside them,
+        # so a warm command reads it (compiling this package's sources again costs 50 ms a command).
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
         if src is not None:
             env["PYTHONPATH"] = str(src)
         out = Path(out)

@@ -5,6 +5,7 @@ a warm run loads them from the disk cache and should report (nearly)
 nothing. The budget is about 40 lighting variants and 3 minutes cold.
 """
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -49,6 +50,10 @@ event.register("numba:compile", _clock)
 from scanshade import compiletime  # noqa: E402
 
 compiletime.quiet()
+
+# Nor do they, or the commands the tests start, compile ahead in helper processes: which kernels a
+# test compiles stays this process's own. tests/cli/test_compile_ahead.py checks the helper.
+os.environ["SCANSHADE_COMPILE_AHEAD"] = "0"
 
 
 def _lighting_variants():

@@ -23,6 +23,7 @@ LAYERS = (
     ("scanshade.geometry",),
     ("scanshade.assets",),
     ("scanshade.raster",),
+    ("scanshade.compileahead",),
     ("scanshade.shading",),
     ("scanshade.frame",),
     ("scanshade.plain", "scanshade.effects"),

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import click
 
-from scanshade import __version__, compiletime
+from scanshade import __version__, compileahead, compiletime
 from scanshade.cliutil import fail, parse_size, sampling_options, stepping_option, studio_keys, studio_options
 from scanshade.errors import SceneError, warnings_as_lines
 
@@ -38,17 +38,20 @@ def _print_stats(stats, load_s: float, write_s: float, load_kernels, kernels) ->
     for name, seconds in rows:
         click.echo(f"  {name:<9}{seconds * 1e3:9.1f} ms")
     click.echo(f"  {'total':<9}{(sum(s for _, s in rows) + compiled + loaded) * 1e3:9.1f} ms")
-    click.echo(f"  kernels  {_kernel_summary(compiled, loaded, compilations)}")
+    click.echo(f"  kernels  {_kernel_summary(compiled, loaded, compilations, compileahead.delivered())}")
     click.echo(f"  triangles {stats.triangles} submitted, {stats.clipped_triangles} rasterized; "
                f"fragments {stats.fragments}")
 
 
-def _kernel_summary(compiled: float, loaded: float, compilations: int) -> str:
-    """'compiled: 12.3 s (first run, 9 kernels); loaded from the cache: 0.41 s', or the load alone."""
+def _kernel_summary(compiled: float, loaded: float, compilations: int, ahead: int = 0) -> str:
+    """'compiled: 12.3 s (first run, 9 kernels); loaded from the cache: 0.41 s', or the load alone;
+    `ahead` of the kernels were compiled by a second process meanwhile (compileahead.py)."""
     load = f"loaded from the cache: {loaded:.2f} s"
     if compilations == 0:
         return load
-    return f"compiled: {compiled:.1f} s (first run, {compilations} kernels); {load}"
+    beside = f", {ahead} of them in a second process" if ahead else ""
+    kernels = "1 kernel" if compilations == 1 else f"{compilations} kernels"
+    return f"compiled: {compiled:.1f} s (first run, {kernels}{beside}); {load}"
 
 
 def _explain(load, overrides) -> None:
@@ -92,7 +95,13 @@ def main():
     """
     warnings_as_lines()
     compiletime.announce()   # a command says once when it has kernels to compile
-    click.get_current_context().call_on_close(lambda: compiletime.announce(False))
+    compileahead.allow()     # and compiles its rasterizer in a second process meanwhile
+    click.get_current_context().call_on_close(_command_ends)
+
+
+def _command_ends() -> None:
+    compiletime.announce(False)
+    compileahead.allow(False)
 
 
 @main.command()

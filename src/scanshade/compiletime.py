@@ -67,6 +67,11 @@ def between(start: float, end: float) -> KernelTime:
     return total
 
 
+def add_wait(start: float, end: float, compilations: int) -> None:
+    """Time this process waited for kernels compiled by another (compileahead.py): compiling."""
+    _intervals.append((start, end, end - start, compilations))
+
+
 def watch() -> None:
     """Register the listeners (once a process); before any kernel is called."""
     if _state["watching"]:

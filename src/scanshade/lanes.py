@@ -78,12 +78,24 @@ def lane_pool(size: int) -> ThreadPoolExecutor:
     return pool
 
 
+_hook = None
+
+
+def before_run(hook) -> None:
+    """hook(kernel) is called before every run_lanes (None: no hook); compileahead.py waits there."""
+    global _hook
+    _hook = hook
+
+
 def run_lanes(kernel, n_lanes: int, *args) -> None:
     """kernel(lane, n_lanes, *args) for every lane at once: lane 0 on this thread, the others on the pool.
 
     Returns when every lane has: a lane that fails never leaves the others writing into the
     caller's arrays. The error raised is lane 0's, else the first other lane's.
     """
+    hook = _hook   # read once: another thread may take it away meanwhile
+    if hook is not None:
+        hook(kernel)   # compileahead.py: a kernel another process is compiling is waited for
     pending = [lane_pool(n_lanes - 1).submit(kernel, lane, n_lanes, *args) for lane in range(1, n_lanes)]
     try:
         kernel(0, n_lanes, *args)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scanshade import compiletime
+from scanshade import compileahead, compiletime
 from scanshade.frame import Lighting, check_frame_memory, drawn_scene, scene_parts
 from scanshade.geometry import transform
 from scanshade.plain import draw_filled, draw_lines_mode
@@ -67,6 +67,15 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
     return draw_filled(mode, parts, lighting, stats, color, cover), True
 
 
+def _takes_effects(scene, features) -> bool:
+    """Whether the frame goes through the effect passes, as _filled decides it (a mixed Phong frame
+    does too, and draws the same lane as Phong's plain path)."""
+    from scanshade.effects.passes import wants_effects
+
+    bits = plan.make_plan(scene).features if features is None else features
+    return bool(bits & plan.EFFECTS) and wants_effects(scene.render.shading, bits)
+
+
 def render_frame(scene, stats: RenderStats | None = None, features: int | None = None,
                  out: np.ndarray | None = None) -> np.ndarray:
     """Render a loaded scene; returns (height, width, 3) float32, row 0 at the top.
@@ -77,6 +86,8 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     """
     stats = stats if stats is not None else RenderStats()
     scene = drawn_scene(scene)
+    if compileahead.armed():   # a command line's frame: the lane a helper may compile meanwhile
+        compileahead.expect(scene, _takes_effects(scene, features))
     r = scene.render
     if out is None:   # a frame drawn into the caller's array has been drawn at that size before
         check_frame_memory(scene)

@@ -35,7 +35,7 @@ def test_a_command_that_compiles_says_so_once_and_stats_count_it(tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stderr.splitlines() == [ANNOUNCEMENT]
     kernels = [line for line in done.stdout.splitlines() if line.split()[0] == "kernels"]
-    assert len(kernels) == 1 and "(first run, 1 kernels)" in kernels[0], done.stdout
+    assert len(kernels) == 1 and "(first run, 1 kernel)" in kernels[0], done.stdout
     compiled = float(kernels[0].split("compiled: ")[1].split(" s")[0])
     assert compiled > 0.0
 

@@ -73,7 +73,7 @@ the rest of the row is the background, written straight to the frame.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 
 from scanshade.kernelargs import as_input, triangle_inputs
 from scanshade.lanes import lanes, run_lanes
@@ -614,10 +614,8 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
     their depth and which of the pixel's fragments each holds (-1 for none), what transparency's
     lists are tested and composited against (collect_sample_fragments)."""
     pattern = sample_pattern(samples)
-    xs, ys, zs, iws, attrs, tris, ids = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
-    band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
-    args = (xs, ys, zs, iws, attrs, tris, ids, as_input(np.zeros(0), np.float64), bool(perspective), stepping == "anchored", pattern,
-            band_start, band_tris, width)
+    xs, ys, zs, iws, attrs, tris, ids = inputs = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
+    bins = bin_triangles(ys, tris, height, *pattern_reach(pattern))
     # This thread's buffers from its last frame of the size: fresh pages would cost a page fault each.
     pix_start = scratch("ms_pix_start", (height * width,), np.int64)
     pix_count = scratch("ms_pix_count", (height * width,), np.int32)
@@ -628,14 +626,45 @@ def multisample_fragments(xs, ys, zs, iws, attrs, tris, ids, *, samples, width, 
         counter = np.zeros(1, np.int64)
         f_attr = scratch("ms_attr", (rows, attrs.shape[1], width), np.float32)
         f_face, f_weight = scratch("ms_face", (rows * width,), np.int32), scratch("ms_weight", (rows * width,), np.int32)
-        found = np.zeros(len(band_start) - 1, np.int64)
-        run_lanes(ms_fragment_bands, lanes(len(found)), *args, counter, f_attr, f_face, f_weight, pix_start, pix_count,
-                  *samples_into, task_counter(), found)
+        found = np.zeros(len(bins[0]) - 1, np.int64)
+        run_lanes(ms_fragment_bands, lanes(len(found)),
+                  *_fragment_args(inputs, bool(perspective), stepping, pattern, bins, width, counter,
+                                  (f_attr, f_face, f_weight, pix_start, pix_count), samples_into,
+                                  (task_counter(), found)))
         n = int(found.sum())
         if n <= rows * width:
             f_face[n:] = -1   # the rows' tail: no fragment
             return f_attr, f_face, f_weight, pix_start, pix_count, n
         rows = -(-n // width)   # a frame of more edges than room: drawn again, with room for them all
+
+
+def _fragment_args(inputs, perspective, stepping, pattern, bins, width, counter, lists, samples_into, tasks):
+    """ms_fragment_bands' arguments after (lane, lanes); tasks: (the bands' counter, each band's count)."""
+    return (*inputs, as_input(np.zeros(0), np.float64), perspective, stepping == "anchored", pattern, *bins, width,
+            counter, *lists, *samples_into, *tasks)
+
+
+def _ms_args(inputs, offsets, perspective, image_rows, stepping, pattern, bins, background, color, cover, tasks):
+    """ms_bands' arguments after (lane, lanes); tasks as _fragment_args'."""
+    return (*inputs, offsets, perspective, image_rows, stepping == "anchored", pattern, *bins,
+            np.asarray(background, np.float32).reshape(-1), color, cover, *tasks)
+
+
+def lane_signatures(stepping: str = "incremental"):
+    """[(kernel, argument types)] of the two multisampled lane kernels, ms_bands (rasterize_ms) and
+    ms_fragment_bands (multisample_fragments), as they run for every frame (the types are the
+    same for any scene, as scanline.lane_signature says of the single-sampled lane)."""
+    inputs = triangle_inputs(np.zeros(3), np.zeros(3), np.zeros(3), np.ones(3), np.zeros((3, 3)), np.arange(3),
+                             np.zeros(1))
+    pattern, bins, one = sample_pattern(4), (np.zeros(2, np.int64), np.zeros(1, np.int64)), np.zeros(1, np.int64)
+    lists = (np.empty((1, 3, 1), np.float32), np.empty(1, np.int32), np.empty(1, np.int32), np.empty(1, np.int64),
+             np.empty(1, np.int32))
+    samples_into = (np.zeros((0, 4), np.float32), np.zeros((0, 4), np.int8))
+    fragments = _fragment_args(inputs, True, stepping, pattern, bins, 1, one, lists, samples_into, (one, one))
+    ms = _ms_args(inputs, as_input(np.zeros(0), np.float64), True, True, stepping, pattern, bins, (0, 0, 0),
+                  np.empty((1, 1, 3), np.float32), np.zeros((0, 0), np.float32), (one, one))
+    return [(kernel, tuple(typeof(a) for a in (0, 1, *args))) for kernel, args in ((ms_bands, ms),
+                                                                                     (ms_fragment_bands, fragments))]
 
 
 def fragment_rows(f_attr, n: int) -> np.ndarray:
@@ -662,15 +691,15 @@ def rasterize_ms(xs, ys, zs, iws, colors, tris, ids, *, samples, color, backgrou
     """
     pattern = sample_pattern(samples)
     xs, ys, zs, iws, colors, tris, ids = triangle_inputs(xs, ys, zs, iws, colors, tris, ids)
-    ids = np.arange(len(tris), dtype=np.int32)
+    ids = as_input(np.arange(len(tris)), np.int32)   # read-only, as every input: one signature
     height, width = color.shape[0], color.shape[1]
     if colors.shape[1] != color.shape[2]:
         raise ValueError(f"{colors.shape[1]} color channels for a frame of {color.shape[2]}")
-    band_start, band_tris = bin_triangles(ys, tris, height, *pattern_reach(pattern))
+    bins = bin_triangles(ys, tris, height, *pattern_reach(pattern))
     cover = np.zeros((0, 0), np.float32) if cover is None else cover
     offsets = as_input(np.zeros(0) if offsets is None else offsets, np.float64)   # one signature either way
-    written = np.zeros(len(band_start) - 1, np.int64)
-    run_lanes(ms_bands, lanes(len(written)), xs, ys, zs, iws, colors, tris, ids, offsets, bool(perspective), bool(image_rows),
-              stepping == "anchored", pattern, band_start, band_tris, np.asarray(background, np.float32).reshape(-1),
-              color, cover, task_counter(), written)
+    written = np.zeros(len(bins[0]) - 1, np.int64)
+    run_lanes(ms_bands, lanes(len(written)), *_ms_args((xs, ys, zs, iws, colors, tris, ids), offsets, bool(perspective),
+                                                       bool(image_rows), stepping, pattern, bins, background, color,
+                                                       cover, (task_counter(), written)))
     return int(written.sum())

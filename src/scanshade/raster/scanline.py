@@ -106,7 +106,7 @@ center at all, and their walk is only the exact integer edge steps.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 
 from scanshade.kernelargs import as_input, triangle_inputs
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
@@ -558,12 +558,39 @@ def rasterize(xs, ys, zs, iws, attrs, tris, ids, *, width, height, perspective=T
     depth = np.empty((height, width), np.float32) if depth is None else depth
     id_buf = np.empty((height, width), np.int32) if id_buf is None else id_buf
     band_start, band_tris = bin_triangles(ys, tris, height, 0, 0)
-    args = (xs, ys, zs, iws, attrs, tris, ids, float(offset_factor), bool(perspective), bool(image_rows), bool(planar))
     written = np.zeros(len(band_start) - 1, np.int64)
-    buffers = (band_start, band_tris, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf,
-               task_counter(), written)
-    if stepping == "incremental-float32" and k_attr:
-        run_lanes(raster_lane_f32, lanes(len(written)), *args, *buffers)
-    else:   # without attributes the float32 way is the default one: depth and 1/w are float64 in both
-        run_lanes(raster_lane, lanes(len(written)), *args, STEPPING[stepping], *buffers)
+    kernel, args = _lane_call((xs, ys, zs, iws, attrs, tris, ids), (band_start, band_tris), attr_clear,
+                              (depth, attr_buf, id_buf), (task_counter(), written), float(offset_factor),
+                              bool(perspective), bool(image_rows), bool(planar), clear_depth, clear_ids, stepping)
+    run_lanes(kernel, lanes(len(written)), *args)
     return depth, attr_buf, id_buf, int(written.sum())
+
+
+def _lane_call(inputs, bins, attr_clear, buffers, tasks, offset_factor, perspective, image_rows, planar,
+               clear_depth, clear_ids, stepping):
+    """The lane kernel rasterize runs, and its arguments after (lane, lanes); tasks: (the bands'
+    counter, each band's fragments)."""
+    depth, attr_buf, id_buf = buffers
+    head = (*inputs, offset_factor, perspective, image_rows, planar)
+    tail = (*bins, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, *tasks)
+    # without attributes the float32 way is the default one: depth and 1/w are float64 in both
+    kernel = lane_kernel(stepping if inputs[4].shape[1] else "incremental")
+    return kernel, (*head, *tail) if kernel is raster_lane_f32 else (*head, STEPPING[stepping], *tail)
+
+
+def lane_kernel(stepping: str):
+    """The lane kernel of a way of stepping (for a frame with attributes)."""
+    return raster_lane_f32 if stepping == "incremental-float32" else raster_lane
+
+
+def lane_signature(stepping: str, channels: int = 3):
+    """(kernel, argument types) of the lane kernel rasterize runs in this way of stepping, for every
+    frame: rasterize hands it one type of each argument (kernelargs.py), whatever the scene. What
+    scanshade/compileahead.py compiles before the frame's triangles exist."""
+    inputs = triangle_inputs(np.zeros(3), np.zeros(3), np.zeros(3), np.ones(3), np.zeros((3, channels)),
+                             np.arange(3), np.zeros(1))
+    buffers = (np.empty((1, 1), np.float32), np.empty((1, 1, channels), np.float32), np.empty((1, 1), np.int32))
+    one = np.zeros(1, np.int64)   # a counter's type (tasks.task_counter, not called: nothing compiled here)
+    kernel, args = _lane_call(inputs, (np.zeros(2, np.int64), one), np.zeros(0, np.float32), buffers, (one, one),
+                              0.0, True, True, False, True, True, stepping)
+    return kernel, tuple(typeof(a) for a in (0, 1, *args))
