@@ -10,7 +10,8 @@ be compiled before the frame's triangles exist, by another process: a
 helper, started at the command's first compilation, compiles the lane
 the frame will run (the single-sampled one in its way of stepping, or
 the multisampled lane of samples, or of fragments for Phong and the
-effects) into the shared disk cache, while the command compiles the
+effects; or, that lane cached, the list of a transparent frame's
+fragments, effects/blend.py: list_signature) into the shared disk cache, while the command compiles the
 geometry's kernels on the other core. When the frame reaches the lane
 (lanes.run_lanes, through a hook), it waits for the helper and loads the
 lane from the cache. The first picture then waits for the longer of the
@@ -42,7 +43,7 @@ import threading
 import time
 
 WAIT_AT_MOST = 600.0   # seconds: a lane compiles in under a minute on a slow machine
-_FRESH = {"job": None, "helper": None, "kernel": None, "delivered": 0}
+_FRESH = {"jobs": None, "job": None, "helper": None, "kernel": None, "delivered": 0}
 _state = {"allowed": False, "listening": False, "exit_hook": False, **_FRESH}
 _guard = threading.RLock()   # the state, and one waiter at a time
 
@@ -68,17 +69,16 @@ def armed() -> bool:
     return _state["allowed"] and _state["helper"] is None
 
 
-def expect(scene, effects: bool) -> None:
-    """The frame about to be drawn (effects: whether it takes the effect passes): the lane its helper
-    would compile, unless this process or the disk cache holds it already."""
-    job, kernel = _lane_job(scene.render, effects), None
-    if job is not None:
-        kernel, signature = _job(job)
-        if _cached(kernel, signature):
-            job, kernel = None, None
+def expect(scene, effects: bool, transparent: bool) -> None:
+    """The frame about to be drawn (effects: whether it takes the effect passes; transparent: whether
+    they list transparent fragments): its lanes, of which a helper would compile the first that
+    neither this process nor the disk cache holds. Which one is found at the first compilation: a
+    warm command does not even build the signatures (25 ms, Numba's typeof set-up)."""
+    r = scene.render
+    jobs = [_lane_job(r, effects), f"lists {r.stepping}" if transparent and r.samples == 1 else None]
     with _guard:
-        _state["job"], _state["kernel"] = job, kernel
-    if job is not None:
+        _state["jobs"] = [job for job in jobs if job is not None]
+    if _state["jobs"]:
         _listen()
 
 
@@ -94,15 +94,30 @@ def _lane_job(r, effects: bool) -> str | None:
 
 
 def _job(job: str):
-    """(kernel, argument types) of a job."""
+    """(kernel, argument types) of a job; "lists WAY" is the single-sampled list of transparent
+    fragments (effects/blend.py)."""
     what, stepping = job.split()
     if what == "lane":
         from scanshade.raster.scanline import lane_signature
 
         return lane_signature(stepping)
+    if what == "lists":
+        from scanshade.effects.blend import list_signature
+
+        return list_signature(stepping)
     from scanshade.raster.multisample import lane_signatures
 
     return lane_signatures(stepping)[what == "fragments"]
+
+
+def _missing(jobs):
+    """(job, kernel) of the first job whose kernel is neither here nor in the disk cache, or (None,
+    None). Builds signatures only: nothing here compiles."""
+    for job in jobs:
+        kernel, signature = _job(job)
+        if not _cached(kernel, signature):
+            return job, kernel
+    return None, None
 
 
 def _cached(kernel, signature) -> bool:
@@ -139,8 +154,11 @@ def _start(compiling) -> None:
     """Start the helper (once a command) when this process first compiles with a job expected,
     unless what it compiles is the lane itself. Runs inside a compilation: nothing here compiles."""
     with _guard:
-        job, kernel = _state["job"], _state["kernel"]
-        if job is None or _state["helper"] is not None or not _state["allowed"] or compiling is kernel:
+        if not _state["jobs"] or _state["helper"] is not None or not _state["allowed"]:
+            return
+        job, kernel = _missing(_state["jobs"])
+        _state["jobs"] = None   # decided, for this command
+        if job is None or compiling is kernel:
             return
         from scanshade import lanes   # here: importing this module imports no Numba (a command's --help)
 
@@ -151,7 +169,7 @@ def _start(compiling) -> None:
         command = [sys.executable, *subprocess._args_from_interpreter_flags(), "-P", "-c", code]
         helper = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL)
-        _state["helper"] = helper
+        _state.update(helper=helper, job=job, kernel=kernel)
         lanes.before_run(wait_for)
         if not _state["exit_hook"]:
             atexit.register(stop)   # however the command ends

@@ -57,9 +57,9 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
     # file's) are lit as fragments, each face knowing whether its part has colors.
     mixed = mode == "phong" and len({len(p.colors) > 0 for p in parts}) > 1
     if lighting.features & plan.EFFECTS or mixed:   # shadows, textures, transparency: passes of their own
-        from scanshade.effects.passes import render_effects, wants_effects
+        from scanshade.effects.passes import render_effects
 
-        if mixed or wants_effects(mode, lighting.features):
+        if mixed or plan.wants_effects(mode, lighting.features):
             stats.add("shade", t)
             return render_effects(mode, parts, lighting, stats, cover), False
         lighting.features &= ~plan.EFFECTS   # none this mode draws: the plain kernels, as without them
@@ -67,13 +67,12 @@ def _filled(mode, parts, scene, view, features, stats, color, cover):
     return draw_filled(mode, parts, lighting, stats, color, cover), True
 
 
-def _takes_effects(scene, features) -> bool:
+def _takes_effects(scene, features) -> tuple[bool, bool]:
     """Whether the frame goes through the effect passes, as _filled decides it (a mixed Phong frame
-    does too, and draws the same lane as Phong's plain path)."""
-    from scanshade.effects.passes import wants_effects
-
+    does too, and draws the same lane as Phong's plain path), and whether they list transparency."""
     bits = plan.make_plan(scene).features if features is None else features
-    return bool(bits & plan.EFFECTS) and wants_effects(scene.render.shading, bits)
+    effects = bool(bits & plan.EFFECTS) and plan.wants_effects(scene.render.shading, bits)
+    return effects, effects and bool(bits & plan.TRANSPARENCY)
 
 
 def render_frame(scene, stats: RenderStats | None = None, features: int | None = None,
@@ -87,7 +86,7 @@ def render_frame(scene, stats: RenderStats | None = None, features: int | None =
     stats = stats if stats is not None else RenderStats()
     scene = drawn_scene(scene)
     if compileahead.armed():   # a command line's frame: the lane a helper may compile meanwhile
-        compileahead.expect(scene, _takes_effects(scene, features))
+        compileahead.expect(scene, *_takes_effects(scene, features))
     r = scene.render
     if out is None:   # a frame drawn into the caller's array has been drawn at that size before
         check_frame_memory(scene)

@@ -14,8 +14,10 @@ import pytest
 import scanshade
 from scanshade import compileahead, compiletime
 from scanshade.compiletime import ANNOUNCEMENT
+from scanshade.effects.blend import collect_fragments, list_signature
 from scanshade.raster.multisample import lane_signatures, ms_bands, ms_fragment_bands, multisample_fragments, rasterize_ms
-from scanshade.raster.scanline import lane_signature, rasterize, raster_lane, raster_lane_f32
+from scanshade.raster.scanline import (lane_signature, list_bands, list_bands_f32, rasterize, raster_lane,
+                                       raster_lane_f32)
 from scanshade.scene.load import scene_from_dict
 
 _CUBE = '[render]\nshading = "gouraud"\nwidth = 40\nheight = 30\n[[light]]\n[[object]]\nmesh = "cube"\n'
@@ -56,6 +58,28 @@ def test_the_multisampled_signatures_compiled_ahead_are_the_ones_a_frame_runs(st
     assert set(ms_bands.signatures) == known
 
 
+@pytest.mark.parametrize("stepping, kernel", [("incremental", list_bands), ("incremental-float32", list_bands_f32)])
+def test_the_list_signature_compiled_ahead_is_the_one_a_transparent_frame_runs(stepping, kernel):
+    collect_fragments(*_triangle(), np.ones((4, 6), np.float32), stepping=stepping)
+    ahead, signature = list_signature(stepping)
+    assert ahead is kernel and signature in kernel.signatures
+
+
+def test_a_transparent_frame_whose_lane_is_cached_has_its_list_compiled_ahead(monkeypatch):
+    monkeypatch.setattr(compileahead, "_listen", lambda: None)
+    cube = scene_from_dict({"object": [{"mesh": "cube"}]}, "c.toml", ".")
+    compileahead.expect(cube, True, True)
+    assert compileahead._state["jobs"] == ["lane incremental", "lists incremental"]
+    compileahead.expect(cube, True, False)       # opaque effects: only the lane
+    assert compileahead._state["jobs"] == ["lane incremental"]
+    rasterize(*_triangle(), width=6, height=4)   # the lane is loaded here; pretend the list is not
+    cached = compileahead._cached
+    monkeypatch.setattr(compileahead, "_cached", lambda k, s: k is not list_bands and cached(k, s))
+    assert compileahead._missing(["lane incremental", "lists incremental"]) == ("lists incremental", list_bands)
+    assert compileahead._missing(["lane incremental"]) == (None, None)
+    compileahead.allow(False)
+
+
 def test_the_helper_is_started_only_where_it_can_help(monkeypatch):
     monkeypatch.setenv("SCANSHADE_COMPILE_AHEAD", "0")
     compileahead.allow()
@@ -69,8 +93,9 @@ def test_the_helper_is_started_only_where_it_can_help(monkeypatch):
     try:
         assert compileahead.armed()
         rasterize(*_triangle(), width=6, height=4)   # the lane is loaded in this process now
-        compileahead.expect(scene_from_dict({"object": [{"mesh": "cube"}]}, "c.toml", "."), False)
-        assert compileahead._state["job"] is None   # nothing to compile ahead
+        compileahead.expect(scene_from_dict({"object": [{"mesh": "cube"}]}, "c.toml", "."), False, False)
+        compileahead._start(None)                    # a compilation starts: nothing to compile ahead
+        assert compileahead._state["helper"] is None and compileahead._state["jobs"] is None
     finally:
         compileahead.allow(False)
     assert not compileahead.armed() and compileahead._state["job"] is None
@@ -95,17 +120,19 @@ def test_the_lane_a_frame_will_run_is_the_one_compiled_ahead():
     assert job(_render(samples=4, shading="flat"), True) == "fragments incremental"   # the effect passes
 
 
-def _helper_for(job, kernel=raster_lane):
-    compileahead._state.update(allowed=True, job=job, kernel=kernel)
+def _helper_for(job, monkeypatch, kernel=raster_lane):
+    monkeypatch.setattr(compileahead, "_missing", lambda jobs: (jobs[0], kernel))   # as if not cached
+    compileahead._state.update(allowed=True, jobs=[job])
     compileahead._start(None)
+    assert compileahead._state["job"] == job
     return compileahead._state["helper"]
 
 
-def test_the_frame_waits_for_the_helper_and_counts_the_wait_as_compiling():
+def test_the_frame_waits_for_the_helper_and_counts_the_wait_as_compiling(monkeypatch):
     # the cache holds the lane already (the tests above compiled it): the helper finds it and ends
     compiletime.watch()
     try:
-        helper = _helper_for("lane incremental")
+        helper = _helper_for("lane incremental", monkeypatch)
         assert helper is not None
         before = compiletime.between(0.0, float("inf")).compilations
         compileahead.wait_for(raster_lane_f32)       # not the helper's kernel: no wait
@@ -119,10 +146,10 @@ def test_the_frame_waits_for_the_helper_and_counts_the_wait_as_compiling():
     assert compileahead.delivered() == 0
 
 
-def test_a_helper_that_fails_delivers_nothing_and_the_frame_goes_on():
+def test_a_helper_that_fails_delivers_nothing_and_the_frame_goes_on(monkeypatch):
     compiletime.watch()
     try:
-        helper = _helper_for("lane no-such-way")     # the helper's lane_signature raises
+        helper = _helper_for("lane no-such-way", monkeypatch)   # the helper's lane_signature raises
         before = compiletime.between(0.0, float("inf")).compilations
         compileahead.wait_for(raster_lane)
         assert helper.returncode == 1
@@ -133,8 +160,8 @@ def test_a_helper_that_fails_delivers_nothing_and_the_frame_goes_on():
         compileahead.allow(False)
 
 
-def test_a_helper_still_compiling_is_stopped_when_the_command_ends():
-    helper = _helper_for("lane incremental")
+def test_a_helper_still_compiling_is_stopped_when_the_command_ends(monkeypatch):
+    helper = _helper_for("lane incremental", monkeypatch)
     compileahead.allow(False)                        # at once: it is still importing
     assert helper.returncode is not None and helper.returncode != 0
 

@@ -63,20 +63,6 @@ from scanshade.shading.variants import call_variant
 LIT = ("flat", "gouraud", "phong")
 
 
-def wants_effects(mode: str, features: int) -> bool:
-    """Whether a frame in this mode needs the effect passes.
-
-    Shadows and the separate specular color change only lit pictures; the
-    separate specular color alone changes only Gouraud's (in flat and
-    Phong, clamp(clamp(p) + clamp(s)) = clamp(p + s) for p, s >= 0).
-    """
-    if mode not in LIT:
-        return mode == "unlit" and bool(features & (TEXTURE | TRANSPARENCY))
-    if features & (SHADOWS | TEXTURE | TRANSPARENCY):
-        return True
-    return bool(features & SEPARATE_SPECULAR) and mode == "gouraud"
-
-
 @dataclass
 class _Item:
     """One object's share of a pass: vertices, attributes, faces, and per-face facts."""

@@ -163,6 +163,20 @@ class EffectPlan:
         return f"features={self.features:#05x} ({', '.join(on) or 'diffuse only'}{note})"
 
 
+def wants_effects(mode: str, features: int) -> bool:
+    """Whether a frame in this mode needs the effect passes (effects/passes.py).
+
+    Shadows and the separate specular color change only lit pictures; the
+    separate specular color alone changes only Gouraud's (in flat and
+    Phong, clamp(clamp(p) + clamp(s)) = clamp(p + s) for p, s >= 0).
+    """
+    if mode not in ("flat", "gouraud", "phong"):
+        return mode == "unlit" and bool(features & (TEXTURE | TRANSPARENCY))
+    if features & (SHADOWS | TEXTURE | TRANSPARENCY):
+        return True
+    return bool(features & SEPARATE_SPECULAR) and mode == "gouraud"
+
+
 def kernel_bits(features: int) -> int:
     """The literal a plan's kernels are compiled for: its bits less the run-time ones."""
     return features & ~RUN_TIME
