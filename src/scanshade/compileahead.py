@@ -43,7 +43,7 @@ import threading
 import time
 
 WAIT_AT_MOST = 600.0   # seconds: a lane compiles in under a minute on a slow machine
-_FRESH = {"jobs": None, "job": None, "helper": None, "kernel": None, "delivered": 0}
+_FRESH = {"jobs": None, "job": None, "helper": None, "kernel": None, "signature": None, "delivered": 0}
 _state = {"allowed": False, "listening": False, "exit_hook": False, **_FRESH}
 _guard = threading.RLock()   # the state, and one waiter at a time
 
@@ -111,13 +111,13 @@ def _job(job: str):
 
 
 def _missing(jobs):
-    """(job, kernel) of the first job whose kernel is neither here nor in the disk cache, or (None,
-    None). Builds signatures only: nothing here compiles."""
+    """(job, kernel, signature) of the first job whose kernel is neither here nor in the disk cache,
+    or Nones. Builds signatures only: nothing here compiles."""
     for job in jobs:
         kernel, signature = _job(job)
         if not _cached(kernel, signature):
-            return job, kernel
-    return None, None
+            return job, kernel, signature
+    return None, None, None
 
 
 def _cached(kernel, signature) -> bool:
@@ -156,7 +156,7 @@ def _start(compiling) -> None:
     with _guard:
         if not _state["jobs"] or _state["helper"] is not None or not _state["allowed"]:
             return
-        job, kernel = _missing(_state["jobs"])
+        job, kernel, signature = _missing(_state["jobs"])
         _state["jobs"] = None   # decided, for this command
         if job is None or compiling is kernel:
             return
@@ -169,7 +169,7 @@ def _start(compiling) -> None:
         command = [sys.executable, *subprocess._args_from_interpreter_flags(), "-P", "-c", code]
         helper = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL)
-        _state.update(helper=helper, job=job, kernel=kernel)
+        _state.update(helper=helper, job=job, kernel=kernel, signature=signature)
         lanes.before_run(wait_for)
         if not _state["exit_hook"]:
             atexit.register(stop)   # however the command ends
@@ -192,7 +192,7 @@ def wait_for(kernel) -> None:
         except subprocess.TimeoutExpired:   # stuck, as no compilation of a lane is: compiled here instead
             helper.kill()
             helper.wait()
-        delivered = int(helper.returncode == 0 and _cached(kernel, _job(_state["job"])[1]))
+        delivered = int(helper.returncode == 0 and _cached(kernel, _state["signature"]))
         compiletime.add_wait(start, time.perf_counter(), delivered)
         _state["kernel"], _state["delivered"] = None, delivered
 

@@ -29,6 +29,22 @@ def as_attributes(attrs, n_vertices: int) -> np.ndarray:
     return as_input(attrs.reshape(0, attrs.shape[-1] if attrs.ndim == 2 else 0), np.float64)
 
 
+def one_triangle(channels: int = 3):
+    """triangle_inputs of one triangle with `channels` attributes, and a counter: what the
+    rasterizer's kernels are typed with when their signatures are built before a frame exists
+    (compileahead.py). Its values are never drawn."""
+    inputs = triangle_inputs(np.zeros(3), np.zeros(3), np.zeros(3), np.ones(3), np.zeros((3, channels)),
+                             np.arange(3), np.zeros(1))
+    return inputs, np.zeros(1, np.int64)   # a counter's type (tasks.task_counter, not called: nothing compiles)
+
+
+def lane_types(args) -> tuple:
+    """The Numba types of a lane kernel's arguments (lane, lanes, *args), as its dispatcher types them."""
+    from numba import typeof
+
+    return tuple(typeof(a) for a in (0, 1, *args))
+
+
 def triangle_inputs(xs, ys, zs, iws, attrs, tris, ids):
     """The rasterizer's inputs (raster/scanline.py: rasterize) as every kernel of it takes them:
     snapped x, y int64; z, 1/w float64; attributes (as_attributes); (T, 3) int64 triangles; int32 ids."""

@@ -71,7 +71,7 @@ def _takes_effects(scene, features) -> tuple[bool, bool]:
     """Whether the frame goes through the effect passes, as _filled decides it (a mixed Phong frame
     does too, and draws the same lane as Phong's plain path), and whether they list transparency."""
     bits = plan.make_plan(scene).features if features is None else features
-    effects = bool(bits & plan.EFFECTS) and plan.wants_effects(scene.render.shading, bits)
+    effects = plan.wants_effects(scene.render.shading, bits)
     return effects, effects and bool(bits & plan.TRANSPARENCY)
 
 

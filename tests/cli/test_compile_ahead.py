@@ -75,8 +75,8 @@ def test_a_transparent_frame_whose_lane_is_cached_has_its_list_compiled_ahead(mo
     rasterize(*_triangle(), width=6, height=4)   # the lane is loaded here; pretend the list is not
     cached = compileahead._cached
     monkeypatch.setattr(compileahead, "_cached", lambda k, s: k is not list_bands and cached(k, s))
-    assert compileahead._missing(["lane incremental", "lists incremental"]) == ("lists incremental", list_bands)
-    assert compileahead._missing(["lane incremental"]) == (None, None)
+    assert compileahead._missing(["lane incremental", "lists incremental"])[:2] == ("lists incremental", list_bands)
+    assert compileahead._missing(["lane incremental"])[:2] == (None, None)
     compileahead.allow(False)
 
 
@@ -121,7 +121,8 @@ def test_the_lane_a_frame_will_run_is_the_one_compiled_ahead():
 
 
 def _helper_for(job, monkeypatch, kernel=raster_lane):
-    monkeypatch.setattr(compileahead, "_missing", lambda jobs: (jobs[0], kernel))   # as if not cached
+    signature = lane_signature("incremental")[1]
+    monkeypatch.setattr(compileahead, "_missing", lambda jobs: (jobs[0], kernel, signature))   # as if not cached
     compileahead._state.update(allowed=True, jobs=[job])
     compileahead._start(None)
     assert compileahead._state["job"] == job

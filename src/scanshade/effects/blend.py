@@ -36,9 +36,9 @@ the few layers a scene has, quadratic in a pixel's layer count.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, typeof
+from numba import njit
 
-from scanshade.kernelargs import triangle_inputs
+from scanshade.kernelargs import lane_types, one_triangle, triangle_inputs
 from scanshade.lanes import lanes, run_lanes
 from scanshade.raster.multisample import ms_list_bands, pattern_reach, sample_pattern
 from scanshade.raster.scanline import bin_triangles, list_kernel
@@ -52,8 +52,8 @@ def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspe
     fragments are offsets[p]:offsets[p + 1], in submission order; pixel[k] = y * width + x of fragment k.
     """
     height, width = opaque_depth.shape
-    inputs = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
-    bins = bin_triangles(inputs[1], inputs[5], height, 0, 0)
+    xs, ys, zs, iws, attrs, tris, ids = inputs = triangle_inputs(xs, ys, zs, iws, attrs, tris, ids)
+    bins = bin_triangles(ys, tris, height, 0, 0)
     list_bands = list_kernel(stepping)[0]
 
     def list_pass(write, cursor, *records):
@@ -61,8 +61,7 @@ def collect_fragments(xs, ys, zs, iws, attrs, tris, ids, opaque_depth, *, perspe
                                                                    opaque_depth, write, cursor, records,
                                                                    task_counter()))
 
-    offsets, (depth, face, frag_attr), pixel = _two_passes(height * width, inputs[4].shape[1], list_pass,
-                                                           masked=False)
+    offsets, (depth, face, frag_attr), pixel = _two_passes(height * width, attrs.shape[1], list_pass, masked=False)
     return offsets, depth, face, frag_attr, pixel
 
 
@@ -75,12 +74,10 @@ def list_signature(stepping: str):
     """(kernel, argument types) of the list kernel collect_fragments runs in this way of stepping:
     the same for every scene (as raster/scanline.py: lane_signature), so compileahead.py can
     compile it before a transparent frame's triangles exist."""
-    inputs = triangle_inputs(np.zeros(3), np.zeros(3), np.zeros(3), np.ones(3), np.zeros((3, 3)), np.arange(3),
-                             np.zeros(1))
-    one = np.zeros(1, np.int64)   # a counter's type (task_counter, not called: nothing compiled here)
+    inputs, one = one_triangle()
     args = _list_args(inputs, True, stepping, (np.zeros(2, np.int64), one), np.ones((1, 1), np.float32), False, one,
                       _records(0, 3, masked=False), one)
-    return list_kernel(stepping)[0], tuple(typeof(a) for a in (0, 1, *args))
+    return list_kernel(stepping)[0], lane_types(args)
 
 
 def collect_sample_fragments(xs, ys, zs, iws, attrs, tris, ids, sample_depth, *, samples, width, height,

@@ -54,14 +54,11 @@ from scanshade.raster.multisample import fragment_pixels, fragment_rows, multisa
 from scanshade.raster.scanline import rasterize
 from scanshade.shading import plan as effect_plan
 from scanshade.shading.lighting import M_ALPHA
-from scanshade.shading.plan import SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY, kernel_bits
+from scanshade.shading.plan import LIT, SEPARATE_SPECULAR, SHADOWS, TEXTURE, TRANSPARENCY, kernel_bits
 from scanshade.lanes import blocks
 from scanshade.shading.terms import (FRAGMENT_BLOCK, VERTEX_BLOCK, combine_terms, light_vertex_terms,
                                     no_visibility, shade_fragments, term_layout)
 from scanshade.shading.variants import call_variant
-
-LIT = ("flat", "gouraud", "phong")
-
 
 @dataclass
 class _Item:

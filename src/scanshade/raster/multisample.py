@@ -73,9 +73,9 @@ the rest of the row is the background, written straight to the frame.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, typeof
+from numba import njit
 
-from scanshade.kernelargs import as_input, triangle_inputs
+from scanshade.kernelargs import as_input, lane_types, one_triangle, triangle_inputs
 from scanshade.lanes import lanes, run_lanes
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_step, sample_edge_start, sample_first_row, sort_by_y
 from scanshade.raster.framebuffer import scratch
@@ -654,17 +654,15 @@ def lane_signatures(stepping: str = "incremental"):
     """[(kernel, argument types)] of the two multisampled lane kernels, ms_bands (rasterize_ms) and
     ms_fragment_bands (multisample_fragments), as they run for every frame (the types are the
     same for any scene, as scanline.lane_signature says of the single-sampled lane)."""
-    inputs = triangle_inputs(np.zeros(3), np.zeros(3), np.zeros(3), np.ones(3), np.zeros((3, 3)), np.arange(3),
-                             np.zeros(1))
-    pattern, bins, one = sample_pattern(4), (np.zeros(2, np.int64), np.zeros(1, np.int64)), np.zeros(1, np.int64)
+    inputs, one = one_triangle()
+    pattern, bins = sample_pattern(4), (np.zeros(2, np.int64), one)
     lists = (np.empty((1, 3, 1), np.float32), np.empty(1, np.int32), np.empty(1, np.int32), np.empty(1, np.int64),
              np.empty(1, np.int32))
     samples_into = (np.zeros((0, 4), np.float32), np.zeros((0, 4), np.int8))
     fragments = _fragment_args(inputs, True, stepping, pattern, bins, 1, one, lists, samples_into, (one, one))
     ms = _ms_args(inputs, as_input(np.zeros(0), np.float64), True, True, stepping, pattern, bins, (0, 0, 0),
                   np.empty((1, 1, 3), np.float32), np.zeros((0, 0), np.float32), (one, one))
-    return [(kernel, tuple(typeof(a) for a in (0, 1, *args))) for kernel, args in ((ms_bands, ms),
-                                                                                     (ms_fragment_bands, fragments))]
+    return [(ms_bands, lane_types(ms)), (ms_fragment_bands, lane_types(fragments))]
 
 
 def fragment_rows(f_attr, n: int) -> np.ndarray:

@@ -106,9 +106,9 @@ center at all, and their walk is only the exact integer edge steps.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, typeof
+from numba import njit
 
-from scanshade.kernelargs import as_input, triangle_inputs
+from scanshade.kernelargs import as_input, lane_types, one_triangle, triangle_inputs
 from scanshade.raster.edges import HALF, SUBPIXEL, edge_start, edge_step, first_row, row_range, sort_by_y
 from scanshade.raster.framebuffer import fill_values, pixel_block
 from scanshade.raster.spans import (A, BLOCK, IW, Z, depth_span, depth_span_f32, list_span, list_span_f32,
@@ -574,23 +574,17 @@ def _lane_call(inputs, bins, attr_clear, buffers, tasks, offset_factor, perspect
     head = (*inputs, offset_factor, perspective, image_rows, planar)
     tail = (*bins, clear_depth, clear_ids, attr_clear, depth, attr_buf, id_buf, *tasks)
     # without attributes the float32 way is the default one: depth and 1/w are float64 in both
-    kernel = lane_kernel(stepping if inputs[4].shape[1] else "incremental")
-    return kernel, (*head, *tail) if kernel is raster_lane_f32 else (*head, STEPPING[stepping], *tail)
-
-
-def lane_kernel(stepping: str):
-    """The lane kernel of a way of stepping (for a frame with attributes)."""
-    return raster_lane_f32 if stepping == "incremental-float32" else raster_lane
+    if stepping == "incremental-float32" and inputs[4].shape[1]:
+        return raster_lane_f32, (*head, *tail)
+    return raster_lane, (*head, STEPPING[stepping], *tail)
 
 
 def lane_signature(stepping: str, channels: int = 3):
     """(kernel, argument types) of the lane kernel rasterize runs in this way of stepping, for every
     frame: rasterize hands it one type of each argument (kernelargs.py), whatever the scene. What
     scanshade/compileahead.py compiles before the frame's triangles exist."""
-    inputs = triangle_inputs(np.zeros(3), np.zeros(3), np.zeros(3), np.ones(3), np.zeros((3, channels)),
-                             np.arange(3), np.zeros(1))
+    inputs, one = one_triangle(channels)
     buffers = (np.empty((1, 1), np.float32), np.empty((1, 1, channels), np.float32), np.empty((1, 1), np.int32))
-    one = np.zeros(1, np.int64)   # a counter's type (tasks.task_counter, not called: nothing compiled here)
     kernel, args = _lane_call(inputs, (np.zeros(2, np.int64), one), np.zeros(0, np.float32), buffers, (one, one),
                               0.0, True, True, False, True, True, stepping)
-    return kernel, tuple(typeof(a) for a in (0, 1, *args))
+    return kernel, lane_types(args)

@@ -163,6 +163,9 @@ class EffectPlan:
         return f"features={self.features:#05x} ({', '.join(on) or 'diffuse only'}{note})"
 
 
+LIT = ("flat", "gouraud", "phong")   # the modes that light
+
+
 def wants_effects(mode: str, features: int) -> bool:
     """Whether a frame in this mode needs the effect passes (effects/passes.py).
 
@@ -170,7 +173,7 @@ def wants_effects(mode: str, features: int) -> bool:
     separate specular color alone changes only Gouraud's (in flat and
     Phong, clamp(clamp(p) + clamp(s)) = clamp(p + s) for p, s >= 0).
     """
-    if mode not in ("flat", "gouraud", "phong"):
+    if mode not in LIT:
         return mode == "unlit" and bool(features & (TEXTURE | TRANSPARENCY))
     if features & (SHADOWS | TEXTURE | TRANSPARENCY):
         return True
