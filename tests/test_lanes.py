@@ -1,5 +1,6 @@
 """Lanes (scanshade/lanes.py): every lane runs, every lane ends before run_lanes returns or raises,
-each calling thread has its own pool, and a forked child starts afresh."""
+each calling thread has lane threads of its own, an idle lane thread holds none of a frame's arrays,
+and a forked child starts afresh."""
 
 from __future__ import annotations
 
@@ -7,7 +8,9 @@ import multiprocessing
 import os
 import threading
 import time
+import weakref
 
+import numpy as np
 import pytest
 
 from scanshade import lanes
@@ -42,19 +45,45 @@ def test_lane_zeros_error_wins_over_the_others():
         lanes.run_lanes(kernel, 3)
 
 
-def test_each_calling_thread_has_a_pool_of_its_own():
-    pools = {}
+def test_each_calling_thread_has_lane_threads_of_its_own():
+    threads = {}
 
     def ask(name):
-        pools[name] = lanes.lane_pool(2)
+        threads[name] = lanes.lane_threads(2)
 
-    threads = [threading.Thread(target=ask, args=(name,)) for name in "ab"]
-    for t in threads:
+    callers = [threading.Thread(target=ask, args=(name,)) for name in "ab"]
+    for t in callers:
         t.start()
-    for t in threads:
+    for t in callers:
         t.join()
-    assert pools["a"] is not pools["b"]
-    assert lanes.lane_pool(1) is lanes.lane_pool(2)   # one thread's pool, grown once, then kept
+    assert threads["a"] is not threads["b"]
+    assert len(threads["a"]) == 2
+    assert lanes.lane_threads(1) is lanes.lane_threads(2)   # one thread's list, grown once, then kept
+    assert len(lanes.lane_threads(1)) >= 2
+
+
+def test_a_lane_thread_keeps_no_array_of_the_frame_alive():
+    frame = np.zeros(4)
+    lanes.run_lanes(lambda lane, n, out: out.__setitem__(lane, lane + 1), 2, frame)
+    assert frame.tolist() == [1.0, 2.0, 0.0, 0.0]
+    gone = weakref.ref(frame)
+    del frame
+    assert gone() is None
+
+
+def test_lanes_interrupted_while_waiting_get_fresh_threads():
+    class Interrupted:
+        def finish(self):
+            raise KeyboardInterrupt
+
+    before = lanes.lane_threads(1)
+    with pytest.raises(KeyboardInterrupt):
+        lanes._finish([Interrupted()])
+    after = lanes.lane_threads(1)
+    assert after is not before   # a lane that may still run is handed no more work
+    seen = []
+    lanes.run_lanes(lambda lane, n, out: out.append(lane), 2, seen)
+    assert sorted(seen) == [0, 1]
 
 
 def _child(queue):
@@ -65,7 +94,7 @@ def _child(queue):
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this system")
 def test_a_forked_child_runs_lanes_on_threads_of_its_own():
-    lanes.run_lanes(lambda lane, n: None, 3)   # the parent's pool has threads now
+    lanes.run_lanes(lambda lane, n: None, 3)   # the parent has lane threads now
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
     child = context.Process(target=_child, args=(queue,))

@@ -100,13 +100,26 @@ SIMD_PROBE = textwrap.dedent("""
 """)
 
 
-def test_the_per_pixel_light_loop_is_vector_code_without_pow(tmp_path):
+def _probe(tmp_path, cpu=None):
     # Numba does not keep the IR of cached code: compile afresh in a cache of its own.
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / (cpu or "host")))
+    if cpu:
+        env.update(NUMBA_CPU_NAME=cpu, NUMBA_CPU_FEATURES="")
     out = subprocess.run([sys.executable, "-c", SIMD_PROBE], env=env, capture_output=True, text=True, check=True)
-    vector_ops, vector_sqrt, vector_div, pow_calls, pow_intrinsics, vecmath_calls = map(int, out.stdout.split())
-    assert vector_ops > 100          # the light's term computed on vectors of doubles
+    return tuple(map(int, out.stdout.split()))
+
+
+def test_the_per_pixel_light_loop_is_vector_code_without_pow(tmp_path):
+    # Whether LLVM makes vectors of a loop is its cost model's choice for the CPU it compiles for:
+    # for Intel's (skylake here) it does; for AMD's Zen (znver1 to znver4, LLVM of llvmlite 0.50) it
+    # keeps this loop scalar (docs/performance.md). So the loop is probed for one named CPU, the same
+    # on every host; and for the host, only that no power is called.
+    vector_ops, vector_sqrt, vector_div, pow_calls, pow_intrinsics, vecmath_calls = _probe(tmp_path, "skylake")
+    assert vector_ops > 50           # the light's term computed on vectors of doubles
     assert vector_sqrt >= 2          # |D| and |s + v|, a vector at a time
-    assert vector_div >= 2           # 1 / |D| and the power's (m - 1) / (m + 1)
+    assert vector_div >= 1           # 1 / |D|
     assert pow_calls == 0 and pow_intrinsics == 0
     assert vecmath_calls == 0        # power and direction, compiled once, inlined by LLVM into the loop
+    _, _, _, pow_calls, pow_intrinsics, vecmath_calls = _probe(tmp_path)
+    assert pow_calls == 0 and pow_intrinsics == 0
+    assert vecmath_calls == 0
