@@ -38,9 +38,8 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-SCENES = ROOT / "scenes"
-OTHERS = ("desk_lamp", "two_lights", "specular_grid", "diffuse_spheres")
+from bench_cold_start import OTHERS, SCENES, _machine, _render
+
 GOALS = {"first picture": 8.0, "teapot in phong": 2.0, "four other scenes": 8.0}
 WARM_GOAL = 0.5
 
@@ -81,13 +80,6 @@ def _command(scene: str, out: Path, env: dict, *extra: str) -> dict:
     return result
 
 
-def _warm_wall(scene: str, out: Path, env: dict, *extra: str) -> float:
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "scanshade", "render", str(SCENES / f"{scene}.toml"), "-o", str(out),
-                    *extra], env=env, capture_output=True, check=True)
-    return time.perf_counter() - start
-
-
 def _least_start(env: dict, runs: int) -> float:
     """The least wall time of an interpreter that imports numpy and numba and does nothing else."""
     walls = []
@@ -122,19 +114,20 @@ def main() -> None:
     groups = {"first picture": [("teapot",)], "teapot in phong": [("teapot", "--shading", "phong")],
               "four other scenes": [(name,) for name in OTHERS]}
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, SCANSHADE_COMPILE_AHEAD="0")
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, SCANSHADE_COMPILE_AHEAD="0", NUMBA_THREADING_LAYER="tbb")
         env.pop("PYTHONDONTWRITEBYTECODE", None)
         out = Path(out)
         cold = {goal: [_command(c[0], out / "a.png", env, *c[1:]) for c in cmds] for goal, cmds in groups.items()}
-        warm = {goal: [min(_warm_wall(c[0], out / "b.png", env, *c[1:]) for _ in range(3)) for c in cmds]
+        warm = {goal: [min(_render(c[0], out / "b.png", env, *c[1:])[0] for _ in range(3)) for c in cmds]
                 for goal, cmds in groups.items()}
         floors = {goal: _floor(groups[goal], cold[goal], warm[goal], cores) for goal in groups}
         start = _least_start(env, args.warm)
         teapot_loads = _command("teapot", out / "c.png", env)["loaded_s"]
-        teapot_warm = min(_warm_wall("teapot", out / "d.png", env) for _ in range(args.warm))
+        teapot_warm = min(_render("teapot", out / "d.png", env)[0] for _ in range(args.warm))
     floors["warm teapot"] = {"floor_s": start + teapot_loads, "imports_s": start, "loads_s": teapot_loads,
                              "warm_wall_s": teapot_warm}
-    print(f"{cores} cores, load {os.getloadavg()[0]:.2f}\n")
+    machine = _machine("tbb")
+    print(machine + "\n")
     print("| goal | compile work | longest compilation (own time) | compile floor | the rest, warm | floor | "
           "cold, measured | goal |")
     print("|---|---|---|---|---|---|---|---|")
@@ -150,7 +143,7 @@ def main() -> None:
         if "top" in f:
             print(f"\n{goal}, own compile time by function: " + ", ".join(f"{name} {seconds:.1f} s" for name, seconds in f["top"]))
     if args.json:
-        args.json.write_text(json.dumps({"cores": cores, "floors": floors}, indent=1))
+        args.json.write_text(json.dumps({"machine": machine, "cores": cores, "floors": floors}, indent=1))
 
 
 if __name__ == "__main__":

@@ -46,7 +46,7 @@ if hasattr(os, "register_at_fork"):
 class _Lane:
     """A thread that runs one lane at a time: handed its job by a release of `go`, it releases `done`
     when the job has ended. Two plain locks are the cheapest hand-off Python has: a round trip of two
-    lanes took 20 us, against 120 us with a ThreadPoolExecutor's futures, and a frame runs about ten
+    lanes took 17 us, against 119 us with a ThreadPoolExecutor's futures, and a frame runs about ten
     kernels (benchmarks/README.md, "Lanes handed their work by two locks")."""
 
     def __init__(self) -> None:
@@ -129,7 +129,7 @@ def run_lanes(kernel, n_lanes: int, *args) -> None:
     hook = _hook   # read once: another thread may take it away meanwhile
     if hook is not None:
         hook(kernel)   # compileahead.py: a kernel another process is compiling is waited for
-    extra = lane_threads(n_lanes - 1)[:n_lanes - 1] if n_lanes > 1 else []
+    extra = lane_threads(n_lanes - 1)[:n_lanes - 1]
     for lane, thread in enumerate(extra, 1):
         thread.start(kernel, (lane, n_lanes, *args))
     try:
